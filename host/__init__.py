@@ -1,0 +1,1 @@
+"""Thermal comfort manikin host: command-line tool, ports, frame reader, TDMS writer."""
