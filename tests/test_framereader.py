@@ -1,0 +1,159 @@
+"""The host frame reader: corruption never crashes it nor yields a frame that was not sent,
+memory stays bounded, and the fast (C extension + numpy) and pure (protocol/) engines agree."""
+import numpy as np
+from hypothesis import given, settings, strategies as st
+
+from host.framereader import FrameReader, SampleBatch
+from protocol import codec, constants as C
+from protocol.constants import MAX_FRAME
+from tests.protocol_strategies import any_message
+
+
+def frame_key(msg_type, seq, t_us, payload):
+    return (msg_type, seq, t_us, repr(payload))
+
+
+def normalise(events):
+    """Every decoded frame as a comparable key, SAMPLES rows one by one."""
+    keys = []
+    for event in events:
+        if isinstance(event, SampleBatch):
+            for i in range(len(event)):
+                keys.append(frame_key(C.T_SAMPLES, int(event.seq[i]), int(event.t_us[i]),
+                                      (event.group, event.values[i].tobytes(), event.status[i].tobytes())))
+        elif event.fields is not None and event.type == C.T_SAMPLES:
+            pass  # the reader never returns SAMPLES as single messages
+        else:
+            keys.append(frame_key(event.type, event.seq, event.t_us,
+                                  None if event.fields is None else sorted(event.fields.items())))
+    return keys
+
+
+def encode_stream(cases):
+    """Wire bytes and the keys of what was sent."""
+    encoder = codec.FrameEncoder()
+    wire = bytearray()
+    sent = set()
+    for msg_type, values, _seq, t_epoch, t_us in cases:
+        try:
+            frame = encoder.frame_bytes(msg_type, values, t_epoch, t_us)
+        except codec.ProtocolError:
+            continue
+        seq = (encoder.seq - 1) & 0xFFFF
+        (message,) = codec.StreamDecoder().feed(frame)
+        if msg_type == C.T_SAMPLES:
+            values_f32 = np.array(message.fields["values"], dtype=np.float32).tobytes()
+            sent.add(frame_key(msg_type, seq, message.t_us,
+                               (message.fields["group"], values_f32, bytes(message.fields["status"]))))
+        else:
+            sent.add(frame_key(msg_type, seq, message.t_us, sorted(message.fields.items())))
+        wire += frame
+    return bytes(wire), sent
+
+
+def feed_in_chunks(reader, data, cuts):
+    events = []
+    start = 0
+    for cut in sorted(c % (len(data) + 1) for c in cuts) + [len(data)]:
+        events += reader.feed(data[start:cut])
+        start = max(start, cut)
+    return events
+
+
+corruption = st.lists(st.tuples(st.sampled_from(["flip", "drop", "insert", "garbage", "zero"]),
+                                st.integers(0, 10**6), st.binary(min_size=1, max_size=40)), max_size=8)
+
+
+def corrupt(data, edits):
+    data = bytearray(data)
+    for kind, pos, blob in edits:
+        if not data:
+            break
+        i = pos % len(data)
+        if kind == "flip":
+            data[i] ^= 1 << (blob[0] % 8)
+        elif kind == "drop":
+            del data[i:i + 1 + blob[0] % 20]
+        elif kind == "insert":
+            data[i:i] = blob
+        elif kind == "garbage":
+            data[i:i] = blob + b"\x00"
+        else:
+            data[i] = 0
+    return bytes(data)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(any_message(), min_size=1, max_size=25), corruption, st.lists(st.integers(0, 10**6), max_size=6),
+       st.booleans())
+def test_corruption_never_crashes_never_invents_and_engines_agree(cases, edits, cuts, truncate):
+    wire, sent = encode_stream(cases)
+    bad = corrupt(wire, edits)
+    if truncate and bad:
+        bad = bad[: len(bad) // 2]
+    results = []
+    for engine in ("fast", "pure"):
+        reader = FrameReader(engine)
+        events = feed_in_chunks(reader, bad, cuts)
+        keys = normalise(events)
+        assert set(keys) <= sent, "a decoded frame differs from every frame sent"
+        results.append((keys, reader.summary()))
+    assert results[0] == results[1]
+    summary = results[0][1]
+    if not edits and not truncate:
+        assert summary["frames"] == len(sent) and summary["crc_errors"] == summary["framing_errors"] == 0
+        assert summary["lost_frames"] == 0
+    # every delimited run is either a good frame or exactly one counted error
+    delimited = [part for part in bad.split(b"\x00")[:-1] if part]
+    accounted = summary["frames"] + sum(summary[k] for k in (
+        "crc_errors", "framing_errors", "version_errors", "payload_errors"))
+    assert accounted == len(delimited)
+
+
+def test_lost_frames_are_counted_from_sequence_gaps():
+    encoder = codec.FrameEncoder()
+    frames = [encoder.frame_bytes(C.T_PING, [i]) for i in range(10)]
+    wire = b"".join(f for i, f in enumerate(frames) if i not in (3, 4, 7))
+    reader = FrameReader()
+    reader.feed(wire)
+    assert reader.summary()["lost_frames"] == 3 and reader.summary()["frames"] == 7
+
+
+def test_a_restart_hello_is_not_counted_as_loss():
+    before = codec.FrameEncoder()
+    before.seq = 500
+    after = codec.FrameEncoder()  # a rebooted device starts at seq 0 with its HELLO
+    wire = before.frame_bytes(C.T_PING, [1]) + after.frame_bytes(C.T_HELLO, ["d", "1", 1, 0, "sim", 0, 0])
+    reader = FrameReader()
+    reader.feed(wire)
+    assert reader.summary()["lost_frames"] == 0
+
+
+def test_a_run_without_delimiter_is_bounded_and_resynchronised():
+    frame = codec.FrameEncoder().frame_bytes(C.T_PING, [7])
+    for engine in ("fast", "pure"):
+        reader = FrameReader(engine)
+        for _ in range(1000):
+            reader.feed(b"\x55" * 1000)  # 1 MB of garbage, no 0x00
+            assert len(reader._pending) <= MAX_FRAME
+        events = reader.feed(b"\x00" + frame)
+        assert [e.fields["token"] for e in events] == [7]
+        assert reader.summary()["framing_errors"] == 1
+
+
+def test_samples_come_out_as_numpy_batches_per_group():
+    encoder = codec.FrameEncoder()
+    fast, slow = codec.SamplesFrame(0, 16), codec.SamplesFrame(1, 35)
+    wire = b""
+    for i in range(20):
+        fast.set_fixed(0, i, 0)
+        n = encoder.samples(fast, 0, i * 100000)
+        wire += bytes(encoder.out[:n])
+        if i % 10 == 0:
+            n = encoder.samples(slow, 0, i * 100000)
+            wire += bytes(encoder.out[:n])
+    events = FrameReader().feed(wire)
+    groups = {e.group: e for e in events}
+    assert len(events) == 2 and groups[0].values.shape == (20, 16) and groups[1].values.shape == (2, 35)
+    assert groups[0].values[:, 0].tolist() == list(range(20))
+    assert groups[0].t_us.tolist() == [i * 100000 for i in range(20)]
