@@ -1,0 +1,340 @@
+"""Write the SYNTHETIC CFD export of the paper's ThermoCab heat-up case (docs/cfd-export.md).
+
+    python -m tools.make_cfd_example [OUT_DIR]          # default examples/thermocab-heatup-cfd
+    python -m tools.make_cfd_example --large OUT_DIR    # big export for bench/replay.py
+
+The numbers are made up to look like the seed paper's heat-up case (section 4, Table 2,
+Figure 10); no solver produced them:
+
+* phase 1, flow development, 0-10 s at 0.1 s: velocity magnitudes per anemometer probe whose
+  mean and standard deviation (population, ddof=0) equal the simulation columns of Table 2;
+  the fluid starts at 5.5 C (paper: "initialized with ... a temperature of 5.5 °C").
+* phase 2, velocity freeze, 10-3600 s at the 30 s CFD/thermal coupling interval: velocities
+  frozen at the mean of the last second of phase 1 (paper: "averaged over the last second");
+  air and surface temperatures rise from 5.5 C so that PMV (clo 1.0, met 1.1) is below -3
+  at first and crosses 0 near 3060 s (paper: 3060 s in simulation); the mean air temperature at
+  3600 s is 25.9 C, 0.9 K above an assumed measured 25.0 C (the paper gives only the
+  difference); relative humidity about 50 % (paper: 50.4 % mean in the simulation).
+
+Only the Python standard library is used (``random.Random`` is stable across Python versions),
+so the files regenerate byte for byte from the seed.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import random
+import sys
+from pathlib import Path
+
+from protocol import manikin
+from tools import cfd_export as fmt
+
+SEED = 20240607
+DEFAULT_OUT = Path(__file__).resolve().parent.parent / "examples" / "thermocab-heatup-cfd"
+
+# Table 2 of the seed paper, simulation columns: mean velocity and sigma in m/s.
+TABLE2_SIMULATION = {
+    "Forehead": (0.10, 0.04),
+    "Neck left": (0.13, 0.06),
+    "Neck right": (0.12, 0.06),
+    "Torso middle": (0.26, 0.13),
+    "Abdomen left": (0.47, 0.18),
+    "Abdomen right": (0.41, 0.19),
+    "Lower leg left": (0.30, 0.09),
+    "Lower leg right": (0.20, 0.05),
+}
+
+T0_C = 5.5  # initial fluid temperature (paper, section 4)
+FLOW_END_S = 10.0
+FLOW_DT_S = 0.1
+FLOW_SLOW_DT_S = 1.0
+FREEZE_END_S = 3600.0
+COUPLING_S = 30.0
+FREEZE_AVERAGE_S = 1.0  # the frozen field is the mean of the last second of flow development
+RH_MEAN = 50.4
+MEASURED_TA_3600_C = 25.0  # assumed measured mean air temperature at 3600 s
+# Mean air temperature ta(t) = T0 + (T_INF - T0) * (1 - exp(-t / TAU_S)). TAU_S and T_INF were
+# tuned (ISO 7730 Annex D PMV, checked against pythermalcomfort 4.8.1 pmv_ppd_iso; tr from ISO 7726
+# with A = 0.6; vr = mean frozen
+# velocity) so that ta(3600) = 25.9 C and PMV crosses 0 at 3060 s; see tests/test_cfd_example.py.
+TAU_S = 5900.0
+T_INF_C = T0_C + (25.9 - T0_C) / (1.0 - math.exp(-FREEZE_END_S / TAU_S))
+# The operative temperature trails the air: to = ta - OP_LAG0 - OP_LAG * (1 - exp(-t / OP_TAU)).
+OP_LAG0 = 0.1  # paper: operative 5.4 C vs air 5.5 C during flow development
+OP_LAG = 0.3
+OP_TAU = 600.0
+
+
+def mean_air_temperature(t: float) -> float:
+    """The synthetic mean air temperature in C at time t in s."""
+    return T0_C + (T_INF_C - T0_C) * (1.0 - math.exp(-t / TAU_S))
+
+
+def operative_temperature(t: float) -> float:
+    """The synthetic operative temperature (mean of the ellipsoid nodes) in C."""
+    return mean_air_temperature(t) - OP_LAG0 - OP_LAG * (1.0 - math.exp(-t / OP_TAU))
+
+
+def _standardise(xs, mean, sigma):
+    n = len(xs)
+    m = math.fsum(xs) / n
+    s = math.sqrt(math.fsum((x - m) ** 2 for x in xs) / n)
+    return [mean + sigma * (x - m) / s for x in xs]
+
+
+def velocity_series(rng: random.Random, mean: float, sigma: float, n: int, dt: float):
+    """A positive, correlated velocity signal with exactly the given mean and sigma (ddof=0)."""
+    for _attempt in range(100):
+        g = 0.0
+        a = math.exp(-dt / 0.4)  # 0.4 s correlation time
+        xs = []
+        for i in range(n):
+            g = a * g + math.sqrt(1 - a * a) * rng.gauss(0.0, 1.0)
+            ramp = 1.0 - math.exp(-(i + 1) * dt / 0.3)  # the flow develops from rest
+            xs.append(ramp * math.exp(0.5 * g))
+        vs = _standardise(xs, mean, sigma)
+        if min(vs) >= 0.005:
+            return vs
+    raise RuntimeError("no positive series for mean %g sigma %g" % (mean, sigma))
+
+
+def ellipsoid_nodes():
+    """Surface nodes of a coarse ellipsoid mesh (156 mm x 55 mm, paper 3.1): (name, nx).
+
+    nx is the x component of the outward normal, x pointing to the heated rear wall.
+    Names are the node ids used in tests/fixtures (930101...).
+    """
+    nodes = [("930101", 0.0)]
+    k = 2
+    for ring in range(4):
+        polar = math.pi * (ring + 1) / 5
+        for j in range(6):
+            az = 2 * math.pi * j / 6
+            nodes.append(("9301%02d" % k, math.sin(polar) * math.cos(az)))
+            k += 1
+    nodes.append(("9301%02d" % k, 0.0))
+    return nodes
+
+
+def _fmt(x, nd):
+    s = "%.*f" % (nd, x)
+    return "0." + "0" * nd if s == "-0." + "0" * nd else s
+
+
+class _Writer:
+    def __init__(self, path: Path, comments, columns):
+        self.fh = open(path, "w", encoding="utf-8", newline="\n")
+        for c in comments:
+            self.fh.write("# %s\n" % c)
+        self.fh.write(",".join(["time [s]"] + columns) + "\n")
+
+    def row(self, t, cells):
+        self.fh.write(_fmt(t, 3) + "," + ",".join(cells) + "\n")
+
+    def close(self):
+        self.fh.close()
+
+
+LABEL = "SYNTHETIC data made by tools/make_cfd_example.py, not solver output"
+
+
+class _Model:
+    """All deterministic random draws and the temperature model."""
+
+    def __init__(self, seed, tc_names, an_names, nodes):
+        self.rng = random.Random(seed)
+        r = self.rng
+        # Vertical stratification at full heat-up, zero mean over the sites (K).
+        strat = {"head": 0.5, "neck": 0.35, "chest": 0.2, "back": 0.15, "upper_arm": 0.2, "forearm": 0.1,
+                 "hand": 0.0, "abdomen": 0.0, "thigh": -0.2, "knee": -0.3, "lower_leg": -0.4,
+                 "ankle": -0.55, "foot": -0.6}
+        locs = dict(manikin.THERMOCOUPLE_SITES)
+        tc_off = [strat[locs[n]] + r.gauss(0, 0.1) for n in tc_names]
+        m = sum(tc_off) / len(tc_off)
+        self.tc_off = [x - m for x in tc_off]
+        an_locs = dict(manikin.ANEMOMETER_PROBES)
+        an_off = [strat[an_locs[n]] + r.gauss(0, 0.1) for n in an_names]
+        m = sum(an_off) / len(an_off)
+        self.an_off = [x - m for x in an_off]
+        self.node_nx = [nx for _, nx in nodes]
+
+    def noise(self, n, sigma):
+        """n zero-mean noise values (the mean is removed so averages stay on the model)."""
+        xs = [self.rng.gauss(0, sigma) for _ in range(n)]
+        m = sum(xs) / n
+        return [x - m for x in xs]
+
+    def heat(self, t):
+        """Fraction of the heat-up reached at t (0 at start, 1 at 3600 s)."""
+        return (mean_air_temperature(t) - T0_C) / (25.9 - T0_C)
+
+    def anemometer_temps(self, t):
+        ta = mean_air_temperature(t)
+        h = self.heat(t)
+        noise = self.noise(len(self.an_off), 0.04)
+        return [ta + 0.05 + o * h + e for o, e in zip(self.an_off, noise)]
+
+    def thermocouple_temps(self, t):
+        ta = mean_air_temperature(t)
+        h = self.heat(t)
+        noise = self.noise(len(self.tc_off), 0.05)
+        return [ta + o * h + e for o, e in zip(self.tc_off, noise)]
+
+    def node_temps(self, t):
+        to = operative_temperature(t)
+        h = self.heat(t)
+        # The nodes facing the heated rear wall (190 W foil) run warmer; zero mean over nodes.
+        raw = [0.8 * h * nx for nx in self.node_nx]
+        m = sum(raw) / len(raw)
+        noise = self.noise(len(raw), 0.02)
+        return [to + x - m + e for x, e in zip(raw, noise)]
+
+    def humidity(self, t):
+        return RH_MEAN - 0.8 * math.sin(2 * math.pi * t / 2400.0) + self.rng.gauss(0, 0.25)
+
+
+def _times(t0, t1, dt):
+    n = int(round((t1 - t0) / dt))
+    return [round(t0 + (i + 1) * dt, 6) for i in range(n)]
+
+
+def write_export(out: Path, seed: int = SEED, flow_dt: float = FLOW_DT_S, flow_slow_dt: float = FLOW_SLOW_DT_S,
+                 flow_end: float = FLOW_END_S, freeze_end: float = FREEZE_END_S, coupling: float = COUPLING_S,
+                 freeze_t0: float = 0.0, case: str = "ThermoCab heat-up 5.5 -> 30 C (seed paper, section 4)",
+                 progress=None) -> Path:
+    """Write the export into ``out`` (created; existing export files are replaced)."""
+    out = Path(out)
+    an_names = [n for n, _ in manikin.ANEMOMETER_PROBES]
+    tc_names = [n for n, _ in manikin.THERMOCOUPLE_SITES]
+    nodes = ellipsoid_nodes()
+    model = _Model(seed, tc_names, an_names, nodes)
+    vel_rng = random.Random(seed + 1)
+    flow_times = _times(0.0, flow_end, flow_dt)
+    velocities = [velocity_series(vel_rng, *TABLE2_SIMULATION[n], len(flow_times), flow_dt) for n in an_names]
+    last = [i for i, t in enumerate(flow_times) if t > flow_end - FREEZE_AVERAGE_S - 1e-9]
+    frozen = [sum(v[i] for i in last) / len(last) for v in velocities]
+
+    p1, p2 = "01_flow_development", "02_velocity_freeze"
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / fmt.MANIFEST, "w", encoding="utf-8", newline="\n") as fh:
+        fh.write("# format: %s\n" % fmt.FORMAT_ID)
+        fh.write("# case: %s\n" % case)
+        fh.write("# synthetic: yes - %s (seed %d)\n" % (LABEL, seed))
+        fh.write("# coupling_interval_s: %g\n" % coupling)
+        fh.write("# frozen_velocity: mean over the last %g s of the flow development\n" % FREEZE_AVERAGE_S)
+        fh.write("# reference_measured_mean_air_temperature_3600s_C: %.1f (assumed; the paper gives"
+                 " only the 0.9 K difference)\n" % MEASURED_TA_3600_C)
+        fh.write("# comfort_inputs: clo 1.0, met 1.1\n")
+        fh.write("phase,kind,t_start [s],t_end [s],directory\n")
+        fh.write("1,%s,0,%g,%s\n" % (fmt.KIND_FLOW, flow_end, p1))
+        fh.write("2,%s,%g,%g,%s\n" % (fmt.KIND_FREEZE, flow_end, freeze_end, p2))
+
+    an_cols = []
+    for n in an_names:
+        an_cols += ["%s:velocity [m/s]" % n, "%s:air_temperature [K]" % n]
+    tc_cols = ["%s:air_temperature [C]" % n for n in tc_names]
+    hu_cols = ["%s:relative_humidity [%%]" % manikin.HUMIDITY_PROBE[0]]
+    el_cols = ["%s:surface_temperature [K]" % name for name, _ in nodes]
+
+    def slow_files(d: Path, times, note):
+        tc = _Writer(d / fmt.FILE_THERMOCOUPLES, [LABEL, "fluid probes at the thermocouple positions; " + note],
+                     tc_cols)
+        hu = _Writer(d / fmt.FILE_HUMIDITY, [LABEL, "fluid probe at the hygrometer; " + note], hu_cols)
+        el = _Writer(d / fmt.FILE_ELLIPSOID, [LABEL, "surface probe: temperatures of the %d nodes of the"
+                                              " discretised operative-temperature ellipsoid; " % len(nodes) + note],
+                     el_cols)
+        for i, t in enumerate(times):
+            tc.row(t, [_fmt(x, 3) for x in model.thermocouple_temps(t)])
+            hu.row(t, [_fmt(model.humidity(t), 2)])
+            el.row(t, [_fmt(x + fmt.KELVIN_OFFSET, 4) for x in model.node_temps(t)])
+            if progress is not None and i % 10000 == 0:
+                progress(d.name, i, len(times))
+        for w in (tc, hu, el):
+            w.close()
+
+    d1 = out / p1
+    d1.mkdir(exist_ok=True)
+    an = _Writer(d1 / fmt.FILE_ANEMOMETERS, [LABEL, "fluid probes at the anemometers, transient flow development"
+                                             " from rest; velocity statistics from Table 2 (simulation)"], an_cols)
+    for i, t in enumerate(flow_times):
+        temps = model.anemometer_temps(t)
+        cells = []
+        for k in range(len(an_names)):
+            cells += [_fmt(velocities[k][i], 4), _fmt(temps[k] + fmt.KELVIN_OFFSET, 3)]
+        an.row(t, cells)
+        if progress is not None and i % 10000 == 0:
+            progress(p1, i, len(flow_times))
+    an.close()
+    slow_files(d1, _times(0.0, flow_end, flow_slow_dt), "every %g s" % flow_slow_dt)
+
+    d2 = out / p2
+    d2.mkdir(exist_ok=True)
+    t_first = freeze_t0 if freeze_t0 > 0 else flow_end
+    freeze_times = [t for t in _times(0.0, freeze_end, coupling) if t > t_first + 1e-9]
+    an = _Writer(d2 / fmt.FILE_ANEMOMETERS, [LABEL, "velocity freeze: velocities frozen at the mean of the last"
+                                             " %g s of phase 1; every %g s (coupling interval)"
+                                             % (FREEZE_AVERAGE_S, coupling)], an_cols)
+    frozen_cells = [_fmt(v, 4) for v in frozen]
+    for i, t in enumerate(freeze_times):
+        temps = model.anemometer_temps(t)
+        cells = []
+        for k in range(len(an_names)):
+            cells += [frozen_cells[k], _fmt(temps[k] + fmt.KELVIN_OFFSET, 3)]
+        an.row(t, cells)
+    an.close()
+    slow_files(d2, freeze_times, "every %g s (coupling interval)" % coupling)
+    return out
+
+
+def write_readme(out: Path):
+    text = """# ThermoCab heat-up: SYNTHETIC CFD export
+
+**These numbers are synthetic.** No solver produced them: `tools/make_cfd_example.py` made them up
+(seeded, standard library only) to look like the heat-up case of the seed paper (section 4, Table 2,
+Figure 10), so that the CFD path of the software can be exercised without a PowerFLOW licence.
+Regenerate byte for byte with
+
+    .venv/bin/python -m tools.make_cfd_example
+
+Format: `docs/cfd-export.md`. Contents:
+
+| phase | kind | time | step | what |
+|---|---|---|---|---|
+| 1 | flow_development | 0-10 s | 0.1 s (temperatures, humidity: 1 s) | velocity mean and sigma per probe = Table 2, simulation columns |
+| 2 | velocity_freeze | 10-3600 s | 30 s (coupling interval) | velocities frozen at the mean of the last second of phase 1; temperatures rise from 5.5 C |
+
+Design targets (checked by `tests/test_cfd_example.py`): PMV (clo 1.0, met 1.1) below -3 while the
+temperatures are below 6 C and crossing 0 near 3060 s (paper: 3060 s in the simulation, 2984 s
+in the experiment); mean air temperature at 3600 s 25.9 C, 0.9 K above an assumed measured 25.0 C
+(the paper gives only the difference); relative humidity about 50 %; operative temperature
+0.1 K below the air at the start (paper: 5.4 C operative).
+
+Replay it as a virtual manikin: `python -m tools.cfd_shim examples/thermocab-heatup-cfd`.
+"""
+    (Path(out) / "README.md").write_text(text, encoding="utf-8")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m tools.make_cfd_example", description=__doc__.split("\n")[0])
+    parser.add_argument("out", nargs="?", default=str(DEFAULT_OUT))
+    parser.add_argument("--seed", type=int, default=SEED)
+    parser.add_argument("--large", action="store_true",
+                        help="a big export for benchmarks: 10 s at 1 kHz, then a 10-hour frozen phase at 1 s")
+    parser.add_argument("--hours", type=float, default=10.0, help="length of the frozen phase with --large")
+    args = parser.parse_args(argv)
+    out = Path(args.out)
+    if args.large:
+        write_export(out, seed=args.seed, flow_dt=0.001, flow_slow_dt=0.001, coupling=1.0,
+                     freeze_end=FLOW_END_S + 3600.0 * args.hours,
+                     case="LARGE synthetic benchmark export (10 s at 1 kHz + %g h frozen at 1 s)" % args.hours,
+                     progress=lambda name, i, n: print("%s %d/%d" % (name, i, n), file=sys.stderr))
+    else:
+        write_export(out, seed=args.seed)
+        write_readme(out)
+    print(out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
