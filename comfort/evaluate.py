@@ -1,0 +1,560 @@
+"""The recording evaluation: every comfort channel from the manikin's channel arrays.
+
+One implementation for live streams and whole recordings: :class:`StreamingEvaluator` is fed
+the fast group (anemometers: velocity and air temperature per probe) and the slow group
+(operative temperature, humidity, thermocouples) in time order and returns a
+:class:`ComfortBlock` per call of :meth:`StreamingEvaluator.pop`; :func:`evaluate` feeds a
+whole recording to one evaluator and pops everything.
+
+What is computed at each slow sample time ``t`` (one row of the block):
+
+- **Window.** Per probe, the fast samples in ``(t - tu_window_s, t]`` (default 60 s). At the
+  start of a recording the window is partial (whatever fast data exists since the first
+  sample); ``tu_window_s`` is the longest it gets. NaN samples and (for velocity) negative
+  indicated velocities count as lost and are left out.
+- **Velocity correction** (``correct_velocities=True``): each indicated fast velocity is
+  corrected by :func:`comfort.correct_velocity` with the probe's own air temperature,
+  ``pressure_pa``, and the humidity of the latest slow sample at or before it (step hold;
+  fast samples before the first slow sample use the first one; NaN humidities are skipped;
+  without any humidity the calibration reference humidity is used).
+- ``v_mean_m_s``, ``v_std_m_s`` (n - 1), ``tu_pct`` (eqs. 4-5) per probe over the window;
+  in a velocity-freeze phase the values of the preceding flow-development phase
+  (:mod:`comfort.freeze`). Samples flagged frozen are never used for window statistics.
+- Local air temperature per probe (``ta_local_c``): the latest valid sample in the window.
+  ``dr_pct`` = :func:`comfort.draught_rate` with it (eq. 3), ``category_dr``.
+- ``ta_c``: whole-body weighted mean of ``ta_local_c``; ``v_body_m_s``: whole-body
+  weighted mean of ``v_mean_m_s`` (:mod:`comfort.weighting`).
+- ``tr_c``: :func:`comfort.mean_radiant_temperature` from ``t_op_c``, ``ta_c`` and
+  ``v_body_m_s`` (eqs. 7-8).
+- ``vr_m_s``: the relative air velocity for PMV, ``v_body_m_s + 0.3 (met - 1)`` for
+  met > 1 (:func:`comfort.relative_air_velocity`).
+- ``pmv_model``, ``ppd``: :func:`comfort.pmv_ppd` raw model (no input limits), ``pmv``: it
+  clipped to -3..+3 (the paper's Fig. 10 shows -3 below 6 degC). PPD is from the raw model.
+- ``applicability``: the input-limit bits of the PMV inputs (ISO 7730, 4.2) OR the
+  transient-rule bits of the operative temperature (:mod:`comfort.validity`);
+  ``pmv_applicable`` is ``applicability == 0``. Bits: :mod:`comfort.flags`.
+- ``delta_t_v_k``: mean of the thermocouples at location ``'head'`` minus mean at
+  ``'ankle'`` (NaN ones left out), ``pd_vertical_pct`` (eq. 6) and its category.
+"""
+
+import dataclasses
+
+import numpy as np
+
+from . import flags as _f
+from .air import T_REF_C, P_REF_PA, RH_REF_PCT, correct_velocity
+from .categories import category_dr, category_pmv, category_vertical
+from .draught import draught_rate
+from .freeze import FreezeTracker
+from .pmv import pmv_ppd, relative_air_velocity
+from .radiant import mean_radiant_temperature
+from .validity import TransientMonitor
+from .vertical import vertical_pd
+from .weighting import probe_weights, weighted_mean
+
+_PER_SAMPLE = ("t_s", "pmv", "pmv_model", "ppd", "pmv_applicable", "applicability", "ta_c",
+               "tr_c", "vr_m_s", "v_body_m_s", "t_op_c", "rh_pct", "delta_t_v_k",
+               "pd_vertical_pct", "vertical_outside_model", "category_pmv", "category_vertical")
+_PER_PROBE = ("v_mean_m_s", "v_std_m_s", "tu_pct", "dr_pct", "category_dr", "ta_local_c",
+              "frozen")
+
+
+@dataclasses.dataclass
+class ComfortBlock:
+    """Comfort channels of ``m`` slow samples (rows) and ``P`` anemometer probes.
+
+    Attributes
+    ----------
+    t_s : ndarray (m,)
+        Slow sample times, s.
+    pmv : ndarray (m,)
+        PMV clipped to -3..+3; NaN only where an input is NaN.
+    pmv_model : ndarray (m,)
+        The raw (unclipped, unlimited) ISO 7730 model.
+    ppd : ndarray (m,)
+        PPD, %, of the raw model.
+    pmv_applicable : ndarray of bool (m,)
+        ISO 7730 input limits and transient rules all hold.
+    applicability : ndarray of int32 (m,)
+        Bitmask of the broken limits / rules (:mod:`comfort.flags`); 0 where applicable.
+    ta_c, tr_c : ndarray (m,)
+        Whole-body air temperature and mean radiant temperature used for PMV, degC.
+    vr_m_s : ndarray (m,)
+        Relative air velocity used for PMV, m/s (whole-body mean + 0.3 (met - 1) for met > 1).
+    v_body_m_s : ndarray (m,)
+        Whole-body weighted mean air velocity, m/s (used for the radiant temperature).
+    t_op_c, rh_pct : ndarray (m,)
+        Operative temperature (degC) and relative humidity (%) as given.
+    delta_t_v_k : ndarray (m,)
+        Head minus ankle thermocouple temperature, K.
+    pd_vertical_pct : ndarray (m,)
+        Percentage dissatisfied from ``delta_t_v_k`` (eq. 6), %.
+    vertical_outside_model : ndarray of bool (m,)
+        ``delta_t_v_k >= 8`` K (outside the PD model).
+    category_pmv, category_vertical : ndarray of int8 (m,)
+        0 = A, 1 = B, 2 = C, 3 = outside C, -1 = NaN (ISO 7730 Table A.1).
+    v_mean_m_s, v_std_m_s, tu_pct, dr_pct : ndarray (m, P)
+        Per probe: mean velocity, standard deviation, turbulence intensity (%), draught
+        rate (%).
+    category_dr : ndarray of int8 (m, P)
+        Per probe DR category.
+    ta_local_c : ndarray (m, P)
+        Per probe local air temperature used for DR, degC.
+    frozen : ndarray of bool (m, P)
+        The probe was in a velocity-freeze phase (held v and Tu).
+    probe_names : tuple of str
+        The probe (column) names.
+    """
+
+    t_s: np.ndarray
+    pmv: np.ndarray
+    pmv_model: np.ndarray
+    ppd: np.ndarray
+    pmv_applicable: np.ndarray
+    applicability: np.ndarray
+    ta_c: np.ndarray
+    tr_c: np.ndarray
+    vr_m_s: np.ndarray
+    v_body_m_s: np.ndarray
+    t_op_c: np.ndarray
+    rh_pct: np.ndarray
+    delta_t_v_k: np.ndarray
+    pd_vertical_pct: np.ndarray
+    vertical_outside_model: np.ndarray
+    category_pmv: np.ndarray
+    category_vertical: np.ndarray
+    v_mean_m_s: np.ndarray
+    v_std_m_s: np.ndarray
+    tu_pct: np.ndarray
+    dr_pct: np.ndarray
+    category_dr: np.ndarray
+    ta_local_c: np.ndarray
+    frozen: np.ndarray
+    probe_names: tuple = ()
+
+    def __len__(self):
+        return int(self.t_s.shape[0])
+
+    @classmethod
+    def empty(cls, probe_names=()):
+        """A block with zero rows for ``P = len(probe_names)`` probes."""
+        p = len(probe_names)
+        kw = {}
+        for name in _PER_SAMPLE:
+            dt = (bool if name in ("pmv_applicable", "vertical_outside_model") else
+                  np.int32 if name == "applicability" else
+                  np.int8 if name.startswith("category") else np.float64)
+            kw[name] = np.empty(0, dtype=dt)
+        for name in _PER_PROBE:
+            dt = bool if name == "frozen" else np.int8 if name == "category_dr" else np.float64
+            kw[name] = np.empty((0, p), dtype=dt)
+        return cls(probe_names=tuple(probe_names), **kw)
+
+    @classmethod
+    def concat(cls, blocks):
+        """Join blocks row-wise (``None`` entries are skipped).
+
+        Parameters
+        ----------
+        blocks : iterable of ComfortBlock or None
+            Blocks with the same probes, in time order.
+
+        Returns
+        -------
+        ComfortBlock
+            All rows; an empty block when there is nothing to join.
+
+        Raises
+        ------
+        ValueError
+            When the blocks have different probe names.
+        """
+        blocks = [b for b in blocks if b is not None]
+        if not blocks:
+            return cls.empty()
+        names = blocks[0].probe_names
+        if any(b.probe_names != names for b in blocks):
+            raise ValueError("cannot concatenate blocks with different probe names")
+        kw = {name: np.concatenate([getattr(b, name) for b in blocks])
+              for name in _PER_SAMPLE + _PER_PROBE}
+        return cls(probe_names=names, **kw)
+
+    def as_dict(self):
+        """The arrays by attribute name (probe names excluded)."""
+        return {name: getattr(self, name) for name in _PER_SAMPLE + _PER_PROBE}
+
+
+def _check_range(name, value, lo, hi, unit):
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number, got {value!r}") from None
+    if not (lo <= v <= hi):
+        raise ValueError(f"{name}={v:g} is outside the ISO 7730 range {lo:g}-{hi:g} {unit}")
+    return v
+
+
+def _as_2d(name, x, n, p):
+    a = np.asarray(x, dtype=np.float64)
+    if a.ndim == 1 and p == 1 and a.shape[0] == n:
+        a = a[:, None]
+    if a.shape != (n, p):
+        raise ValueError(f"{name} has shape {a.shape}, expected ({n}, {p})")
+    return a
+
+
+def _as_1d(name, x, n=None):
+    a = np.asarray(x, dtype=np.float64)
+    if a.ndim == 0:
+        a = a.reshape(1)
+    if a.ndim != 1 or (n is not None and a.shape[0] != n):
+        raise ValueError(f"{name} has shape {a.shape}, expected ({'n' if n is None else n},)")
+    return a
+
+
+class StreamingEvaluator:
+    """Incremental comfort evaluation of a manikin recording (see :mod:`comfort.evaluate`).
+
+    Parameters
+    ----------
+    probe_names : sequence of str
+        Anemometer probe names, P of them (columns of the fast arrays).
+    probe_locations : sequence of str
+        Body location of each probe (for the whole-body weights).
+    tc_locations : sequence of str
+        Body location of each thermocouple (columns of ``ta_tc_c``); ``'head'`` and
+        ``'ankle'`` give the vertical difference.
+    clo : float
+        Clothing insulation, clo, 0-2 (ISO 7730, 4.2).
+    met : float
+        Metabolic rate, met, 0.8-4.
+    wme : float, optional
+        External work, met, 0 <= wme < met.
+    pressure_pa : float, optional
+        Barometric pressure for the velocity correction, Pa, 50000-110000.
+    tu_window_s : float, optional
+        Length of the trailing window for mean velocity, Tu and DR, s (> 0; default 60).
+    weights : dict of str to float, optional
+        Whole-body weight per location, replacing :data:`comfort.weighting.DEFAULT_WEIGHTS`.
+    correct_velocities : bool, optional
+        Apply the density correction of the indicated velocities (default True).
+
+    Raises
+    ------
+    ValueError
+        For out-of-range clo, met, wme, pressure or window, mismatched name/location lists, or
+        locations without a weight. The message says which and why.
+
+    Notes
+    -----
+    Memory stays bounded: the evaluator keeps the fast samples of the last ``tu_window_s``
+    (plus the not yet evaluated ones), the slow samples not yet popped, 15 minutes of
+    operative temperature for the transient rules, and one record per velocity-freeze phase
+    still in reach. The slow samples wait until fast data has arrived past their time.
+    """
+
+    def __init__(self, probe_names, probe_locations, tc_locations, *, clo, met, wme=0.0,
+                 pressure_pa=101325.0, tu_window_s=60.0, weights=None, correct_velocities=True):
+        self.probe_names = tuple(str(n) for n in probe_names)
+        self.probe_locations = tuple(str(n) for n in probe_locations)
+        if len(self.probe_names) != len(self.probe_locations):
+            raise ValueError(f"probe_names ({len(self.probe_names)}) and probe_locations "
+                             f"({len(self.probe_locations)}) differ in length")
+        if not self.probe_names:
+            raise ValueError("at least one anemometer probe is needed")
+        self.tc_locations = tuple(str(n) for n in tc_locations)
+        self.clo = _check_range("clo", clo, 0.0, 2.0, "clo")
+        self.met = _check_range("met", met, 0.8, 4.0, "met")
+        self.wme = float(wme)
+        if not (0.0 <= self.wme < self.met):
+            raise ValueError(f"wme={self.wme:g} must be >= 0 and below met={self.met:g}")
+        self.pressure_pa = float(pressure_pa)
+        if not (50000.0 <= self.pressure_pa <= 110000.0):
+            raise ValueError(f"pressure_pa={self.pressure_pa:g} is outside 50000-110000 Pa")
+        self.tu_window_s = float(tu_window_s)
+        if not (self.tu_window_s > 0 and np.isfinite(self.tu_window_s)):
+            raise ValueError(f"tu_window_s={tu_window_s!r} must be a positive number of seconds")
+        self.correct_velocities = bool(correct_velocities)
+        self.weights = probe_weights(self.probe_locations, weights)
+        self._head = np.array([loc == "head" for loc in self.tc_locations], dtype=bool)
+        self._ankle = np.array([loc == "ankle" for loc in self.tc_locations], dtype=bool)
+        P = len(self.probe_names)
+        self._P = P
+        # fast data received but not yet consumed (raw, indicated)
+        self._raw = []
+        self._t_fast_last = -np.inf
+        # consumed fast data in reach of future windows (corrected)
+        self._wt = np.empty(0)
+        self._wv = np.empty((0, P))
+        self._wta = np.empty((0, P))
+        self._wfz = np.empty((0, P), dtype=bool)
+        # slow samples not yet popped
+        self._slow = []
+        self._t_slow_last = -np.inf
+        self._rh_hold = (np.empty(0), np.empty(0))  # last finite (t, rh) already popped
+        self._transient = TransientMonitor()
+        self._freeze = FreezeTracker(P)
+
+    # -- input -----------------------------------------------------------------------------
+    def add_fast(self, t_s, v_m_s, ta_c, frozen=None):
+        """Add anemometer samples (the fast group).
+
+        Parameters
+        ----------
+        t_s : array_like, shape (n,)
+            Times, s, non-decreasing, not before earlier fast samples.
+        v_m_s : array_like, shape (n, P)
+            Indicated air velocity, m/s. NaN or negative: lost / faulty sample.
+        ta_c : array_like, shape (n, P)
+            Air temperature at each probe, degC (NaN: lost).
+        frozen : array_like of bool, shape (n, P), optional
+            True for samples of a velocity-freeze phase (CFD, :mod:`comfort.freeze`).
+
+        Raises
+        ------
+        ValueError
+            On wrong shapes or times going backwards.
+        """
+        t = _as_1d("t_s", t_s)
+        n = t.shape[0]
+        v = _as_2d("v_m_s", v_m_s, n, self._P).copy()
+        ta = _as_2d("ta_c", ta_c, n, self._P)
+        if frozen is None:
+            fz = np.zeros((n, self._P), dtype=bool)
+        else:
+            fz = np.asarray(frozen, dtype=bool)
+            if fz.ndim == 1 and self._P == 1 and fz.shape[0] == n:
+                fz = fz[:, None]
+            if fz.shape != (n, self._P):
+                raise ValueError(f"frozen has shape {fz.shape}, expected ({n}, {self._P})")
+        if n == 0:
+            return
+        if np.any(np.isnan(t)) or np.any(np.diff(t) < 0) or t[0] < self._t_fast_last:
+            raise ValueError("fast t_s must be finite and non-decreasing across calls")
+        v[v < 0] = np.nan
+        self._raw.append((t, v, np.array(ta), fz.copy()))
+        self._t_fast_last = float(t[-1])
+
+    def add_slow(self, t_s, t_op_c, rh_pct, ta_tc_c):
+        """Add operative temperature, humidity and thermocouple samples (the slow group).
+
+        Parameters
+        ----------
+        t_s : array_like, shape (m,)
+            Times, s, non-decreasing, not before earlier slow samples.
+        t_op_c : array_like, shape (m,)
+            Operative temperature, degC.
+        rh_pct : array_like, shape (m,)
+            Relative humidity, %. Negative values are treated as faulty (NaN).
+        ta_tc_c : array_like, shape (m, n_tc)
+            Thermocouple air temperatures, degC, columns as ``tc_locations``.
+
+        Raises
+        ------
+        ValueError
+            On wrong shapes or times going backwards.
+        """
+        t = _as_1d("t_s", t_s)
+        m = t.shape[0]
+        top = _as_1d("t_op_c", t_op_c, m)
+        rh = _as_1d("rh_pct", rh_pct, m).copy()
+        tc = _as_2d("ta_tc_c", ta_tc_c, m, len(self.tc_locations))
+        if m == 0:
+            return
+        if np.any(np.isnan(t)) or np.any(np.diff(t) < 0) or t[0] < self._t_slow_last:
+            raise ValueError("slow t_s must be finite and non-decreasing across calls")
+        rh[rh < 0] = np.nan
+        tflags = self._transient.update(t, top)
+        self._slow.append((t, top.copy(), rh, np.array(tc), tflags))
+        self._t_slow_last = float(t[-1])
+
+    # -- output ----------------------------------------------------------------------------
+    def pop(self, final=False):
+        """Evaluate the slow samples that are ready.
+
+        Parameters
+        ----------
+        final : bool, optional
+            False: only slow samples whose window is complete (fast data has arrived past
+            their time). True: all remaining ones (end of the recording).
+
+        Returns
+        -------
+        ComfortBlock or None
+            The new rows, or None when nothing is ready.
+        """
+        if not self._slow:
+            if final:
+                self._consume(np.inf)
+            return None
+        st = np.concatenate([s[0] for s in self._slow])
+        n_ready = st.size if final else int(np.searchsorted(st, self._t_fast_last, side="left"))
+        if n_ready == 0:
+            return None
+        top = np.concatenate([s[1] for s in self._slow])
+        rh = np.concatenate([s[2] for s in self._slow])
+        tc = np.concatenate([s[3] for s in self._slow])
+        tfl = np.concatenate([s[4] for s in self._slow])
+        t_max = st[n_ready - 1]
+        fin = np.isfinite(rh)
+        hold_t = np.concatenate([self._rh_hold[0], st[fin]])
+        hold_rh = np.concatenate([self._rh_hold[1], rh[fin]])
+        self._consume(np.inf if final else t_max, hold_t, hold_rh)
+        r = slice(0, n_ready)
+        block = self._compute(st[r], top[r], rh[r], tc[r], tfl[r])
+        # keep the rest
+        rest = slice(n_ready, None)
+        self._slow = [(st[rest], top[rest], rh[rest], tc[rest], tfl[rest])] if n_ready < st.size else []
+        fr = fin[:n_ready]
+        if fr.any():
+            self._rh_hold = (st[:n_ready][fr][-1:], rh[:n_ready][fr][-1:])
+        keep = self._wt > t_max - self.tu_window_s
+        self._wt, self._wv, self._wta, self._wfz = (self._wt[keep], self._wv[keep],
+                                                    self._wta[keep], self._wfz[keep])
+        self._freeze.prune(t_max)
+        return block
+
+    def _consume(self, t_upto, hold_t=None, hold_rh=None):
+        """Move raw fast samples with t <= t_upto into the window buffer, corrected."""
+        if not self._raw:
+            return
+        t = np.concatenate([c[0] for c in self._raw])
+        k = t.size if t_upto == np.inf else int(np.searchsorted(t, t_upto, side="right"))
+        if k == 0:
+            return
+        v = np.concatenate([c[1] for c in self._raw])
+        ta = np.concatenate([c[2] for c in self._raw])
+        fz = np.concatenate([c[3] for c in self._raw])
+        self._raw = [(t[k:], v[k:], ta[k:], fz[k:])] if k < t.size else []
+        t, v, ta, fz = t[:k], v[:k], ta[:k], fz[:k]
+        if self.correct_velocities:
+            if hold_t is not None and hold_t.size:
+                j = np.maximum(np.searchsorted(hold_t, t, side="right") - 1, 0)
+                rh = hold_rh[j][:, None]
+            else:
+                rh = RH_REF_PCT
+            v = correct_velocity(v, ta, rh, self.pressure_pa, t_ref=T_REF_C, rh_ref=RH_REF_PCT,
+                                 p_ref=P_REF_PA)
+        self._freeze.update(t, v, fz)
+        self._wt = np.concatenate([self._wt, t])
+        self._wv = np.concatenate([self._wv, v])
+        self._wta = np.concatenate([self._wta, ta])
+        self._wfz = np.concatenate([self._wfz, fz])
+
+    def _compute(self, st, top, rh, tc, tfl):
+        m, P = st.size, self._P
+        wt, wv, wta, wfz = self._wt, self._wv, self._wta, self._wfz
+        lo = np.searchsorted(wt, st - self.tu_window_s, side="right")
+        hi = np.searchsorted(wt, st, side="right")
+        # window statistics of the non-frozen valid velocities, by shifted cumulative sums
+        ok = ~np.isnan(wv) & ~wfz
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cnt_all = ok.sum(axis=0)
+            shift = np.where(cnt_all > 0, np.where(ok, wv, 0.0).sum(axis=0) / cnt_all, 0.0)
+        x = np.where(ok, wv - shift, 0.0)
+        z = np.zeros((1, P))
+        c0 = np.concatenate([z, np.cumsum(ok, axis=0)])
+        c1 = np.concatenate([z, np.cumsum(x, axis=0)])
+        c2 = np.concatenate([z, np.cumsum(x * x, axis=0)])
+        n = c0[hi] - c0[lo]
+        s1 = c1[hi] - c1[lo]
+        s2 = c2[hi] - c2[lo]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mean_x = s1 / n
+            var = np.maximum(s2 - s1 * mean_x, 0.0) / (n - 1)
+            v_mean = np.where(n > 0, mean_x + shift, np.nan)
+            v_std = np.where(n >= 2, np.sqrt(var), np.nan)
+            tu = np.where((n >= 2) & (v_mean != 0), 100.0 * v_std / v_mean, np.nan)
+        # velocity freeze: held values of the preceding flow-development phase
+        frozen, h_mean, h_std, h_tu = self._freeze.held(st)
+        v_mean = np.where(frozen, h_mean, v_mean)
+        v_std = np.where(frozen, h_std, v_std)
+        tu = np.where(frozen, h_tu, tu)
+        # latest valid local air temperature in the window
+        if wt.size:
+            idx = np.where(~np.isnan(wta), np.arange(wt.size)[:, None], -1)
+            last = np.maximum.accumulate(idx, axis=0)
+            li = last[np.maximum(hi - 1, 0)]
+            good = (hi[:, None] > 0) & (li >= lo[:, None])
+            ta_loc = np.where(good, wta[np.maximum(li, 0), np.arange(P)], np.nan)
+        else:
+            ta_loc = np.full((m, P), np.nan)
+        dr = draught_rate(ta_loc, v_mean, tu)
+        dr = np.asarray(dr).reshape(m, P)
+        ta = np.asarray(weighted_mean(ta_loc, self.weights)).reshape(m)
+        v_body = np.asarray(weighted_mean(v_mean, self.weights)).reshape(m)
+        tr = np.asarray(mean_radiant_temperature(top, ta, v_body)).reshape(m)
+        vr = np.asarray(relative_air_velocity(v_body, self.met)).reshape(m)
+        res = pmv_ppd(ta, tr, vr, rh, self.met, self.clo, self.wme, limit_inputs=False)
+        pmv_model = np.asarray(res.pmv_model).reshape(m)
+        ppd = np.asarray(res.ppd_model).reshape(m)
+        appl = np.asarray(res.flags, dtype=np.int32).reshape(m) | tfl
+        pmv = np.clip(pmv_model, -3.0, 3.0)
+        dtv = _nanmean_cols(tc, self._head) - _nanmean_cols(tc, self._ankle)
+        vpd = vertical_pd(dtv)
+        return ComfortBlock(
+            t_s=st, pmv=pmv, pmv_model=pmv_model, ppd=ppd, pmv_applicable=appl == 0,
+            applicability=appl.astype(np.int32), ta_c=ta, tr_c=tr, vr_m_s=vr,
+            v_body_m_s=v_body, t_op_c=top, rh_pct=rh, delta_t_v_k=dtv,
+            pd_vertical_pct=np.asarray(vpd.pd).reshape(m),
+            vertical_outside_model=np.asarray(vpd.outside_model).reshape(m),
+            category_pmv=np.asarray(category_pmv(pmv_model)).reshape(m),
+            category_vertical=np.asarray(category_vertical(vpd.pd)).reshape(m),
+            v_mean_m_s=v_mean, v_std_m_s=v_std, tu_pct=tu, dr_pct=dr,
+            category_dr=np.asarray(category_dr(dr)).reshape(m, P), ta_local_c=ta_loc,
+            frozen=frozen, probe_names=self.probe_names)
+
+
+def _nanmean_cols(x, cols):
+    if not cols.any():
+        return np.full(x.shape[0], np.nan)
+    sub = x[:, cols]
+    ok = ~np.isnan(sub)
+    n = ok.sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(n > 0, np.where(ok, sub, 0.0).sum(axis=1) / n, np.nan)
+
+
+def evaluate(t_fast_s, v_m_s, ta_probe_c, t_slow_s, t_op_c, rh_pct, ta_tc_c, *, probe_names,
+             probe_locations, tc_locations, clo, met, wme=0.0, pressure_pa=101325.0,
+             tu_window_s=60.0, frozen=None, weights=None, correct_velocities=True):
+    """Evaluate a whole recording: every comfort channel at every slow sample.
+
+    The batch form of :class:`StreamingEvaluator` (one evaluator fed everything, then
+    ``pop(final=True)``), so live and replayed recordings give the same numbers.
+
+    Parameters
+    ----------
+    t_fast_s : array_like, shape (n,)
+        Fast-group times, s.
+    v_m_s, ta_probe_c : array_like, shape (n, P)
+        Indicated velocity (m/s) and air temperature (degC) per anemometer probe.
+    t_slow_s : array_like, shape (m,)
+        Slow-group times, s.
+    t_op_c, rh_pct : array_like, shape (m,)
+        Operative temperature (degC) and relative humidity (%).
+    ta_tc_c : array_like, shape (m, n_tc)
+        Thermocouple temperatures, degC.
+    probe_names, probe_locations, tc_locations, clo, met, wme, pressure_pa, tu_window_s, \
+weights, correct_velocities
+        As for :class:`StreamingEvaluator`.
+    frozen : array_like of bool, shape (n, P), optional
+        Velocity-freeze flags of the fast samples.
+
+    Returns
+    -------
+    ComfortBlock
+        ``m`` rows (an empty block when there are no slow samples).
+
+    Raises
+    ------
+    ValueError
+        On bad shapes or parameters (see :class:`StreamingEvaluator`).
+    """
+    ev = StreamingEvaluator(probe_names, probe_locations, tc_locations, clo=clo, met=met,
+                            wme=wme, pressure_pa=pressure_pa, tu_window_s=tu_window_s,
+                            weights=weights, correct_velocities=correct_velocities)
+    ev.add_fast(t_fast_s, v_m_s, ta_probe_c, frozen)
+    ev.add_slow(t_slow_s, t_op_c, rh_pct, ta_tc_c)
+    block = ev.pop(final=True)
+    return block if block is not None else ComfortBlock.empty(ev.probe_names)
