@@ -1,9 +1,35 @@
-"""The `tcm` command line."""
+"""The `tcm` command line: one app, commands registered from host/commands, errors in one line.
+
+Exit codes: 0 done, 1 the run failed, 2 bad input. ``--debug`` shows tracebacks.
+"""
+from __future__ import annotations
+
+import sys
+
 import typer
 
-app = typer.Typer(no_args_is_help=True, add_completion=False, help="Thermal comfort manikin host tool.")
+from host.commands import inspect as inspect_cmd
+from host.errors import BadInput, RunFailed
+
+app = typer.Typer(no_args_is_help=True, add_completion=False, pretty_exceptions_enable=False,
+                  help="Thermal comfort manikin: record, inspect, evaluate, replay and compare.")
+_state = {"debug": False}
 
 
 @app.callback()
-def main() -> None:
-    """Thermal comfort manikin: record, inspect, evaluate, replay and compare."""
+def _options(debug: bool = typer.Option(False, "--debug", help="Show tracebacks on errors.")) -> None:
+    _state["debug"] = debug
+
+
+app.command("inspect")(inspect_cmd.inspect)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point of the `tcm` console script."""
+    try:
+        app(args=argv, prog_name="tcm")
+    except (BadInput, RunFailed) as exc:
+        if _state["debug"]:
+            raise
+        print(f"tcm: error: {exc}", file=sys.stderr)
+        sys.exit(2 if isinstance(exc, BadInput) else 1)

@@ -20,6 +20,9 @@ from protocol.constants import CRC_LEN, HEADER_LEN, MAX_FRAME, T_HELLO, T_SAMPLE
 
 _SAMPLES_FIXED = 2  # group, count
 _SAMPLES_OVERHEAD = HEADER_LEN + _SAMPLES_FIXED + CRC_LEN
+_MAX_SEQ_GAP = 0x8000
+# CRC-32 of a message followed by its own little-endian CRC-32 is this constant for every message.
+_CRC32_RESIDUE = 0x2144DF1C  # a larger forward gap of the u16 sequence is a jump backwards
 
 
 @dataclass
@@ -48,6 +51,7 @@ class Counts:
     unknown_types: int = 0
     version_errors: int = 0
     payload_errors: int = 0
+    seq_resets: int = 0
 
     def as_dict(self, by_type: Counter) -> dict:
         out = dict(self.__dict__)
@@ -143,7 +147,7 @@ class FrameReader:
             if n < HEADER_LEN + CRC_LEN or n > MAX_FRAME:
                 counts.framing_errors += 1
                 continue
-            if crc32(raw[:-CRC_LEN]) != int.from_bytes(raw[-CRC_LEN:], "little"):
+            if crc32(raw) != _CRC32_RESIDUE:
                 counts.crc_errors += 1
                 continue
             if raw[0] >> 4 != VERSION_MAJOR:
@@ -171,7 +175,11 @@ class FrameReader:
         for msg_type, seq, item in frames:
             counts.frames += 1
             if self._last_seq is not None and not (msg_type == T_HELLO and seq == 0):
-                counts.lost_frames += (seq - self._last_seq - 1) & 0xFFFF
+                gap = (seq - self._last_seq - 1) & 0xFFFF
+                if gap < _MAX_SEQ_GAP:
+                    counts.lost_frames += gap
+                else:  # a jump backwards: a restarted or replayed sender, not 60000 lost frames
+                    counts.seq_resets += 1
             self._last_seq = seq
             if msg_type == T_SAMPLES:
                 self.by_type["SAMPLES"] += 1

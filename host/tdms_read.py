@@ -1,0 +1,161 @@
+"""Read a recording of the one TDMS layout (docs/tdms-layout.md) into numpy arrays.
+
+Shared by ``tcm compare``, ``tcm report`` and anyone else who needs a whole recording in memory:
+one :class:`Recording` with its root properties and, per group, the ``Time`` axis and one float64
+array per channel, with channel names in file order and their units.
+
+Errors are :class:`RecordingError` (a ``ValueError``) with a one-line message that names the file,
+so a CLI command can print it as is and exit with code 2.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from host import layout
+
+
+class RecordingError(ValueError):
+    """The file is missing, not a TDMS file, or not a recording of the layout."""
+
+
+@dataclass
+class Group:
+    """One TDMS group: its time axis and its channels (``Time`` excluded)."""
+
+    name: str
+    time: np.ndarray  # float64, s, on the device clock from the recording's time origin
+    channels: dict[str, np.ndarray] = field(default_factory=dict)  # float64, file order
+    units: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def names(self) -> list[str]:
+        """Channel names in file order (``Time`` excluded)."""
+        return list(self.channels)
+
+    def __contains__(self, name: str) -> bool:
+        return name in self.channels
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.channels[name]
+
+    def unit(self, name: str) -> str:
+        return self.units.get(name, "")
+
+    def matrix(self, names=None) -> np.ndarray:
+        """Channels stacked as rows, shape (len(names), len(time))."""
+        names = self.names if names is None else list(names)
+        if not names:
+            return np.empty((0, self.time.size))
+        return np.vstack([self.channels[n] for n in names])
+
+    @property
+    def duration_s(self) -> float:
+        t = self.time[np.isfinite(self.time)]
+        return float(t[-1] - t[0]) if t.size else 0.0
+
+
+@dataclass
+class Recording:
+    """A whole recording: root properties and groups by name."""
+
+    path: Path
+    properties: dict
+    groups: dict[str, Group]
+
+    def __contains__(self, group: str) -> bool:
+        return group in self.groups
+
+    def __getitem__(self, group: str) -> Group:
+        return self.groups[group]
+
+    def group(self, name: str) -> Group | None:
+        return self.groups.get(name)
+
+    @property
+    def source(self) -> str:
+        return str(self.properties.get("source", "unknown"))
+
+    def prop(self, name: str, default=None):
+        value = self.properties.get(name, default)
+        if isinstance(value, np.generic):
+            value = value.item()
+        return value
+
+    def require(self, *groups: str) -> None:
+        """Raise :class:`RecordingError` naming the groups this recording lacks."""
+        missing = [g for g in groups if g not in self.groups]
+        if missing:
+            raise RecordingError(f"{self.path}: missing group(s) {', '.join(missing)}: not a recording of the TDMS layout")
+
+    @property
+    def end_time_s(self) -> float:
+        ends = [g.time[-1] for g in self.groups.values() if g.time.size]
+        return float(max(ends)) if ends else 0.0
+
+
+def _channel_time(channel) -> np.ndarray | None:
+    try:
+        return np.asarray(channel.time_track(), dtype=np.float64)
+    except (KeyError, ValueError, TypeError):
+        return None
+
+
+def read_recording(path) -> Recording:
+    """Read a whole TDMS recording into memory.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.tdms`` file.
+
+    Returns
+    -------
+    Recording
+        Root properties (npTDMS values, numpy scalars as they are) and every group with its
+        ``Time`` channel (or, where a group has none, the waveform time track of its first
+        channel) and its other channels as float64 arrays of the same length.
+
+    Raises
+    ------
+    RecordingError
+        The file does not exist, is not a TDMS file, or a group has no time axis or channels of
+        another length than its time axis.
+    """
+    from nptdms import TdmsFile  # lazy: keeps `tcm --help` fast
+
+    path = Path(path)
+    if not path.exists():
+        raise RecordingError(f"{path}: no such file")
+    if not path.is_file():
+        raise RecordingError(f"{path}: not a file")
+    try:
+        tdms = TdmsFile.read(path)
+    except Exception as exc:  # npTDMS raises ValueError, struct.error, KeyError, ... on garbage
+        raise RecordingError(f"{path}: not a TDMS file ({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else 'unreadable'})") from None
+    groups: dict[str, Group] = {}
+    for tg in tdms.groups():
+        chans = {c.name: c for c in tg.channels()}
+        if layout.TIME in chans:
+            time = np.asarray(chans[layout.TIME][:], dtype=np.float64)
+        elif chans:
+            time = _channel_time(next(iter(chans.values())))
+            if time is None:
+                raise RecordingError(f"{path}: group {tg.name} has no {layout.TIME} channel and no waveform properties")
+        else:
+            time = np.empty(0)
+        g = Group(tg.name, time)
+        for name, ch in chans.items():
+            if name == layout.TIME:
+                continue
+            data = np.asarray(ch[:], dtype=np.float64)
+            if data.size != time.size:
+                raise RecordingError(f"{path}: {tg.name}/{name} has {data.size} samples, its Time channel {time.size}")
+            g.channels[name] = data
+            g.units[name] = str(ch.properties.get("unit_string", ""))
+        groups[tg.name] = g
+    if not groups:
+        raise RecordingError(f"{path}: TDMS file without groups: not a recording of the TDMS layout")
+    return Recording(path, dict(tdms.properties), groups)
