@@ -130,13 +130,15 @@ class FastRow:
 
 @dataclass(frozen=True)
 class SlowRow:
-    """One slow row: thermocouple air temperatures (C), operative temperature (C), RH (%)."""
+    """One slow row: thermocouple air temperatures (C), operative temperature (C), RH (%) and the
+    air temperature at the hygrometer (C)."""
 
     t: float
     phase: Phase
     thermocouples: tuple
     operative: float
     humidity: float
+    humidity_air_temperature: float
     line: int
     n_nodes: int = 0
 
@@ -150,7 +152,6 @@ class PhaseSummary:
     slow_dt: float = math.nan
     first_t: float = math.nan
     last_t: float = math.nan
-    skipped: int = 0
     n_nodes: int = 0
 
 
@@ -158,6 +159,7 @@ class PhaseSummary:
 class Summary:
     manifest: Manifest
     phases: list = field(default_factory=list)
+    skipped: int = 0
 
     @property
     def t_end(self) -> float:
@@ -170,10 +172,6 @@ class Summary:
     @property
     def slow_rows(self) -> int:
         return sum(p.slow_rows for p in self.phases)
-
-
-def _strip_comment(line: str) -> str:
-    return line.strip()
 
 
 def read_manifest(directory) -> Manifest:
@@ -432,7 +430,8 @@ class CfdExport:
         t_range = (phase.t_start, phase.t_end)
         tc = TableReader(phase.directory / FILE_THERMOCOUPLES,
                          [(n, Q_AIR_TEMPERATURE) for n in self.layout.thermocouples], t_range=t_range)
-        hu = TableReader(phase.directory / FILE_HUMIDITY, [(self.layout.humidity, Q_RELATIVE_HUMIDITY)],
+        hu = TableReader(phase.directory / FILE_HUMIDITY, [(self.layout.humidity, Q_RELATIVE_HUMIDITY),
+                                                           (self.layout.humidity, Q_AIR_TEMPERATURE)],
                          t_range=t_range)
         el = TableReader(phase.directory / FILE_ELLIPSOID, (), any_probe=Q_SURFACE_TEMPERATURE, t_range=t_range)
         it_tc, it_hu, it_el = iter(tc), iter(hu), iter(el)
@@ -462,7 +461,7 @@ class CfdExport:
                 continue
             nodes = [v for v in c[2] if v == v]
             operative = math.fsum(nodes) / len(nodes) if nodes else math.nan
-            yield SlowRow(a[1], phase, tuple(a[2]), operative, b[2][0], a[0], len(c[2]))
+            yield SlowRow(a[1], phase, tuple(a[2]), operative, b[2][0], b[2][1], a[0], len(c[2]))
 
     # -- whole export ----------------------------------------------------------------------
     def events(self) -> Iterator:
@@ -519,10 +518,7 @@ class CfdExport:
                 if ps.slow_rows == 2:
                     ps.slow_dt = ev.t - prev[kind]
             prev[kind] = ev.t
-            ps.first_t = min(ps.first_t, ev.t)
-            ps.last_t = ev.t if not ps.last_t > ev.t else ps.last_t
-        for ps in summary.phases:
-            ps.skipped = 0
+            ps.last_t = ev.t  # events come in time order
         summary.skipped = self.skipped - skipped0
         return summary
 
@@ -541,7 +537,7 @@ def describe(summary: Summary) -> str:
         lines.append("  phase %d %-16s %8.3f..%-9.3f s  fast %6d rows dt %-8g slow %6d rows dt %-8g ellipsoid %d nodes"
                      % (p.index, p.kind, p.t_start, p.t_end, ps.fast_rows, ps.fast_dt, ps.slow_rows, ps.slow_dt,
                         ps.n_nodes))
-    if getattr(summary, "skipped", 0):
+    if summary.skipped:
         lines.append("  %d rows with NaN skipped" % summary.skipped)
     return "\n".join(lines)
 

@@ -55,9 +55,9 @@ FREEZE_AVERAGE_S = 1.0  # the frozen field is the mean of the last second of flo
 RH_MEAN = 50.4
 MEASURED_TA_3600_C = 25.0  # assumed measured mean air temperature at 3600 s
 # Mean air temperature ta(t) = T0 + (T_INF - T0) * (1 - exp(-t / TAU_S)). TAU_S and T_INF were
-# tuned (ISO 7730 Annex D PMV, checked against pythermalcomfort 4.8.1 pmv_ppd_iso; tr from ISO 7726
-# with A = 0.6; vr = mean frozen
-# velocity) so that ta(3600) = 25.9 C and PMV crosses 0 at 3060 s; see tests/test_cfd_example.py.
+# tuned (ISO 7730 Annex D PMV, checked against pythermalcomfort 4.8.1 pmv_ppd_iso; tr from the
+# operative temperature by ISO 7726 with A = 0.6; vr = mean frozen velocity) so that
+# ta(3600) = 25.9 C and PMV crosses 0 at 3060 s; see tests/test_cfd_example.py.
 TAU_S = 5900.0
 T_INF_C = T0_C + (25.9 - T0_C) / (1.0 - math.exp(-FREEZE_END_S / TAU_S))
 # The operative temperature trails the air: to = ta - OP_LAG0 - OP_LAG * (1 - exp(-t / OP_TAU)).
@@ -190,6 +190,10 @@ class _Model:
         noise = self.noise(len(raw), 0.02)
         return [to + x - m + e for x, e in zip(raw, noise)]
 
+    def hygrometer_temp(self, t):
+        """Air temperature at the hygrometer (chest height)."""
+        return mean_air_temperature(t) + 0.2 * self.heat(t) + self.rng.gauss(0, 0.05)
+
     def humidity(self, t):
         return RH_MEAN - 0.8 * math.sin(2 * math.pi * t / 2400.0) + self.rng.gauss(0, 0.25)
 
@@ -212,7 +216,7 @@ def write_export(out: Path, seed: int = SEED, flow_dt: float = FLOW_DT_S, flow_s
     vel_rng = random.Random(seed + 1)
     flow_times = _times(0.0, flow_end, flow_dt)
     velocities = [velocity_series(vel_rng, *TABLE2_SIMULATION[n], len(flow_times), flow_dt) for n in an_names]
-    last = [i for i, t in enumerate(flow_times) if t > flow_end - FREEZE_AVERAGE_S - 1e-9]
+    last = [i for i, t in enumerate(flow_times) if t > flow_end - FREEZE_AVERAGE_S + 1e-9]  # (9, 10] s
     frozen = [sum(v[i] for i in last) / len(last) for v in velocities]
 
     p1, p2 = "01_flow_development", "02_velocity_freeze"
@@ -234,7 +238,8 @@ def write_export(out: Path, seed: int = SEED, flow_dt: float = FLOW_DT_S, flow_s
     for n in an_names:
         an_cols += ["%s:velocity [m/s]" % n, "%s:air_temperature [K]" % n]
     tc_cols = ["%s:air_temperature [C]" % n for n in tc_names]
-    hu_cols = ["%s:relative_humidity [%%]" % manikin.HUMIDITY_PROBE[0]]
+    hu_cols = ["%s:relative_humidity [%%]" % manikin.HUMIDITY_PROBE[0],
+               "%s:air_temperature [C]" % manikin.HUMIDITY_PROBE[0]]
     el_cols = ["%s:surface_temperature [K]" % name for name, _ in nodes]
 
     def slow_files(d: Path, times, note):
@@ -246,7 +251,7 @@ def write_export(out: Path, seed: int = SEED, flow_dt: float = FLOW_DT_S, flow_s
                      el_cols)
         for i, t in enumerate(times):
             tc.row(t, [_fmt(x, 3) for x in model.thermocouple_temps(t)])
-            hu.row(t, [_fmt(model.humidity(t), 2)])
+            hu.row(t, [_fmt(model.humidity(t), 2), _fmt(model.hygrometer_temp(t), 3)])
             el.row(t, [_fmt(x + fmt.KELVIN_OFFSET, 4) for x in model.node_temps(t)])
             if progress is not None and i % 10000 == 0:
                 progress(d.name, i, len(times))

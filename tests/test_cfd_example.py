@@ -1,0 +1,174 @@
+"""The synthetic ThermoCab heat-up export (examples/thermocab-heatup-cfd) meets its design
+targets, which come from the seed paper (section 4, Table 2, Figure 10), and regenerates byte
+for byte.
+
+PMV is computed here with an independent transcription of the ISO 7730:2005 Annex D program
+(checked below against rows of ISO 7730 Table D.1 to 0.01), so the example does not depend on
+the project's comfort engine.
+"""
+import filecmp
+import math
+from pathlib import Path
+
+import pytest
+
+from protocol import manikin
+from tools import make_cfd_example as gen
+from tools.cfd_export import CfdExport, FastRow, SlowRow
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLE = ROOT / "examples" / "thermocab-heatup-cfd"
+CLO, MET = 1.0, 1.1  # the brief and the paper's section 3.3 (met 1.1 seated)
+
+
+def pmv_iso7730(ta, tr, vr, rh, met, clo):
+    """ISO 7730:2005 Annex D (BASIC program) transcribed; wme = 0."""
+    pa = rh * 10 * math.exp(16.6536 - 4030.183 / (ta + 235))
+    icl = 0.155 * clo
+    m = met * 58.15
+    mw = m
+    fcl = 1.0 + 1.29 * icl if icl <= 0.078 else 1.05 + 0.645 * icl
+    hcf = 12.1 * math.sqrt(vr)
+    taa, tra = ta + 273.0, tr + 273.0
+    tcla = taa + (35.5 - ta) / (3.5 * icl + 0.1)
+    p1 = icl * fcl
+    p2, p3, p4 = p1 * 3.96, p1 * 100, p1 * taa
+    p5 = 308.7 - 0.028 * mw + p2 * (tra / 100) ** 4
+    xn, xf = tcla / 100, tcla / 50
+    for _ in range(150):
+        if abs(xn - xf) <= 0.00015:
+            break
+        xf = (xf + xn) / 2
+        hcn = 2.38 * abs(100.0 * xf - taa) ** 0.25
+        hc = max(hcf, hcn)
+        xn = (p5 + p4 * hc - p2 * xf ** 4) / (100 + p3 * hc)
+    tcl = 100 * xn - 273
+    hl1 = 3.05e-3 * (5733 - 6.99 * mw - pa)
+    hl2 = 0.42 * (mw - 58.15) if mw > 58.15 else 0.0
+    hl3 = 1.7e-5 * m * (5867 - pa)
+    hl4 = 0.0014 * m * (34 - ta)
+    hl5 = 3.96 * fcl * (xn ** 4 - (tra / 100) ** 4)
+    hl6 = fcl * hc * (tcl - ta)
+    ts = 0.303 * math.exp(-0.036 * m) + 0.028
+    return ts * (mw - hl1 - hl2 - hl3 - hl4 - hl5 - hl6)
+
+
+# ISO 7730:2005 Table D.1 (ta, tr, var, rh, met, clo, PMV).
+ISO_TABLE_D1 = [
+    (22, 22, 0.1, 60, 1.2, 0.5, -0.75),
+    (27, 27, 0.1, 60, 1.2, 0.5, 0.77),
+    (27, 27, 0.3, 60, 1.2, 0.5, 0.44),
+    (23.5, 25.5, 0.1, 60, 1.2, 0.5, -0.01),
+    (23.5, 25.5, 0.3, 60, 1.2, 0.5, -0.55),
+    (19, 19, 0.1, 40, 1.2, 1.0, -0.60),
+    (23.5, 23.5, 0.3, 40, 1.2, 1.0, 0.12),
+    (23, 21, 0.1, 40, 1.2, 1.0, 0.05),
+    (23, 21, 0.3, 40, 1.2, 1.0, -0.16),
+    (22, 22, 0.1, 60, 1.6, 0.5, 0.05),
+    (27, 27, 0.1, 60, 1.6, 0.5, 1.17),
+    (27, 27, 0.3, 60, 1.6, 0.5, 0.95),
+]
+
+
+@pytest.mark.parametrize("row", ISO_TABLE_D1)
+def test_reference_pmv_matches_iso_table(row):
+    """Tolerance 0.01: the table's rounding."""
+    assert pmv_iso7730(*row[:6]) == pytest.approx(row[6], abs=0.01)
+
+
+def _series():
+    ex = CfdExport(EXAMPLE)
+    fast, slow = [], []
+    for e in ex.events():
+        (fast if isinstance(e, FastRow) else slow).append(e)
+    return fast, slow
+
+
+def test_regenerates_identically(tmp_path):
+    """The committed example is exactly what the generator writes (byte comparison)."""
+    out = gen.write_export(tmp_path / "ex")
+    gen.write_readme(out)
+    committed = sorted(p.relative_to(EXAMPLE) for p in EXAMPLE.rglob("*") if p.is_file())
+    fresh = sorted(p.relative_to(out) for p in out.rglob("*") if p.is_file())
+    assert committed == fresh
+    for rel in committed:
+        assert filecmp.cmp(EXAMPLE / rel, out / rel, shallow=False), rel
+
+
+def test_small_and_labelled():
+    """Brief: well under 1 MB; clearly labelled synthetic (manifest and every data file)."""
+    files = [p for p in EXAMPLE.rglob("*") if p.is_file()]
+    assert sum(p.stat().st_size for p in files) < 300_000
+    for p in files:
+        assert "SYNTHETIC" in p.read_text(encoding="utf-8").upper(), p
+
+
+def test_flow_development_matches_table2():
+    """Paper Table 2, simulation columns: mean and sigma per probe. Tolerance 0.005 m/s (half the
+    table's last digit); sigma is the population standard deviation (ddof=0)."""
+    fast, _ = _series()
+    flow = [e for e in fast if not e.phase.frozen]
+    assert len(flow) == 100 and flow[-1].t == pytest.approx(10.0)
+    for k, (name, _) in enumerate(manikin.ANEMOMETER_PROBES):
+        v = [e.velocity[k] for e in flow]
+        mean = sum(v) / len(v)
+        sigma = math.sqrt(sum((x - mean) ** 2 for x in v) / len(v))
+        want_mean, want_sigma = gen.TABLE2_SIMULATION[name]
+        assert mean == pytest.approx(want_mean, abs=0.005), name
+        assert sigma == pytest.approx(want_sigma, abs=0.005), name
+        assert min(v) > 0
+
+
+def test_frozen_velocity_is_last_second_mean():
+    """Paper section 4: the frozen field is the flow field averaged over the last second.
+    Tolerance 1e-4 m/s (the files' 4 decimals)."""
+    fast, _ = _series()
+    flow = [e for e in fast if not e.phase.frozen and e.t > 9.0 + 1e-9]
+    frozen = next(e for e in fast if e.phase.frozen)
+    for k in range(len(manikin.ANEMOMETER_PROBES)):
+        assert frozen.velocity[k] == pytest.approx(sum(e.velocity[k] for e in flow) / len(flow), abs=1e-4)
+
+
+def _pmv_series():
+    fast, slow = _series()
+    v_frozen = next(e for e in fast if e.phase.frozen).velocity
+    vr = sum(v_frozen) / len(v_frozen)
+    out = []
+    for e in slow:
+        ta = sum(e.thermocouples) / len(e.thermocouples)
+        tr = (e.operative - 0.6 * ta) / 0.4  # ISO 7726, A = 0.6 for 0.2 <= v < 0.6 m/s
+        out.append((e.t, ta, e.operative, pmv_iso7730(ta, tr, vr, e.humidity, MET, CLO)))
+    return out
+
+
+def test_pmv_crosses_zero_near_3060_s():
+    """Paper section 4 / Figure 10: PMV 0 after 3060 s in simulation. Tolerance 60 s (two coupling
+    intervals): the crossing moves by up to ~30 s with the choice of tr formula and velocity
+    weighting made by a comfort engine."""
+    series = _pmv_series()
+    crossings = [t0 + (t1 - t0) * (-p0) / (p1 - p0)
+                 for (t0, _, _, p0), (t1, _, _, p1) in zip(series, series[1:]) if p0 < 0 <= p1]
+    assert len(crossings) == 1
+    assert crossings[0] == pytest.approx(3060.0, abs=60.0)
+
+
+def test_pmv_minus_three_while_cold():
+    """Paper: PMV -3 (the clipped scale) while air and surfaces are below 6 C."""
+    series = _pmv_series()
+    cold = [p for t, ta, to, p in series if ta < 6.0 and to < 6.0]
+    assert cold and max(cold) <= -3.0
+    assert all(p1 >= p0 - 0.05 for (_, _, _, p0), (_, _, _, p1) in zip(series, series[1:]))  # rising
+
+
+def test_end_temperature_and_start_values():
+    """Paper section 4: mean air temperature at 3600 s 0.9 K above the measured (assumed 25.0 C),
+    tolerance 0.05 K; initial fluid 5.5 C and operative 5.4 C over the first 10 s (tolerance 0.1 K);
+    humidity 50.4 % mean in the simulation (tolerance 1 %)."""
+    _, slow = _series()
+    last = slow[-1]
+    assert last.t == 3600.0
+    assert sum(last.thermocouples) / 32 - gen.MEASURED_TA_3600_C == pytest.approx(0.9, abs=0.05)
+    flow = [e for e in slow if not e.phase.frozen]
+    assert sum(e.operative for e in flow) / len(flow) == pytest.approx(5.4, abs=0.1)
+    assert sum(sum(e.thermocouples) / 32 for e in flow) / len(flow) == pytest.approx(5.5, abs=0.1)
+    assert sum(e.humidity for e in slow) / len(slow) == pytest.approx(50.4, abs=1.0)
