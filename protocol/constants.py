@@ -28,6 +28,7 @@ T_LOG = const(0x05)
 T_ACK = const(0x06)
 T_NAK = const(0x07)
 T_GROUP = const(0x08)
+T_END = const(0x09)  # a finite source (CFD export, scripted run) has no more samples
 # Host to device.
 T_HELLO_REQ = const(0x41)
 T_START = const(0x42)

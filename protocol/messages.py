@@ -6,7 +6,7 @@ Each entry is ``(type, name, fields)``; a field is ``(name, kind)`` with kinds
 A newer minor version may append fields at the end of a payload; decoders ignore trailing bytes.
 """
 from protocol.constants import (
-    T_ACK, T_CHANNEL, T_GROUP, T_HELLO, T_HELLO_REQ, T_LOG, T_NAK, T_PING, T_SAMPLES,
+    T_ACK, T_CHANNEL, T_END, T_GROUP, T_HELLO, T_HELLO_REQ, T_LOG, T_NAK, T_PING, T_SAMPLES,
     T_SET_RATE, T_START, T_STATUS, T_STOP,
 )
 
@@ -27,6 +27,7 @@ MESSAGES = (
     (T_NAK, "NAK", (("cmd_type", "B"), ("cmd_seq", "H"), ("reason", "B"))),
     (T_GROUP, "GROUP", (
         ("group", "B"), ("name", "s"), ("rate_mhz", "I"), ("n_channels", "B"))),
+    (T_END, "END", (("reason", "s"),)),
     (T_HELLO_REQ, "HELLO_REQ", ()),
     (T_START, "START", ()),
     (T_STOP, "STOP", ()),

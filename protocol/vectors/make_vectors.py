@@ -24,6 +24,7 @@ MESSAGE_CASES = [
     ("log", C.T_LOG, 8, 0, 0, [C.LOG_WARNING, "config: bad JSON, defaults used"]),
     ("ack", C.T_ACK, 9, 0, 0, [C.T_START, 17]),
     ("nak", C.T_NAK, 10, 0, 0, [C.T_SET_RATE, 18, C.NAK_OUT_OF_RANGE]),
+    ("end", C.T_END, 11, 0, 3600000000 & C.TICKS_MASK, ["end of CFD export"]),
     ("hello_req", C.T_HELLO_REQ, 0, 0, 0, []),
     ("start", C.T_START, 1, 0, 0, []),
     ("stop", C.T_STOP, 2, 0, 0, []),
