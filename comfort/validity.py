@@ -20,8 +20,10 @@ sample uses only samples at or before it, so streaming and batch give the same a
 - **Drop** (``TRANSIENT_DROP``): a drop is detected at a sample when the operative
   temperature is more than ``drop_k`` = 1 K below the maximum of the trailing
   ``drop_window_s`` = 300 s (a fall of more than 1 K within 5 minutes, i.e. faster than the
-  drift rule allows by a factor of 6). The sample and the following ``drop_hold_s`` = 1800 s
-  (30 min, ISO 7730 clause 8 and the paper) are flagged after the last detected drop.
+  drift rule allows by a factor of 6). The drop is dated at the first sample of that window
+  lying more than 1 K below the window maximum (for a step: the step itself; for a fast
+  ramp: about its end), and every sample from then until ``drop_hold_s`` = 1800 s later
+  (30 min, ISO 7730 clause 8 and the paper) is flagged; a later drop restarts the 30 min.
 
 NaN samples of the operative temperature are left out of every window; a NaN sample itself
 gets no transient flag (its PMV is NaN anyway).
@@ -103,7 +105,7 @@ class TransientMonitor:
         span = int((g - lo_all).max()) + 1
         rows = max(1, _MAX_GATHER // span)
         offs = np.arange(span)
-        drop_event = np.zeros(m, dtype=bool)
+        drop_time = np.full(m, -np.inf)
         for s in range(0, m, rows):
             e = min(m, s + rows)
             gi = g[s:e]
@@ -142,9 +144,14 @@ class TransientMonitor:
                     fl |= np.where(bad & own, _f.TRANSIENT_CYCLE, 0).astype(np.int32)
             wd = fin & (idx >= drop_lo[s:e, None])
             ymax = np.where(wd, yy, -np.inf).max(axis=1)
-            drop_event[s:e] = own & (ymax - Y[gi] > self.drop_k)
+            det = own & (ymax - Y[gi] > self.drop_k)
+            # the drop is dated at the first sample of the window that lies more than drop_k
+            # below the window maximum (for a step: the step itself, not the detection time)
+            below = wd & (yy < (ymax - self.drop_k)[:, None])
+            first = np.where(below, tt, np.inf).min(axis=1)
+            drop_time[s:e] = np.where(det, first, -np.inf)
             out[s:e] = fl
-        ev_t = np.where(drop_event, t_new, -np.inf)
+        ev_t = drop_time
         last = np.maximum.accumulate(np.maximum(ev_t, self._last_drop)) if m else ev_t
         held = np.isfinite(y_new) & (t_new - last < self.drop_hold_s)
         out |= np.where(held, _f.TRANSIENT_DROP, 0).astype(np.int32)
