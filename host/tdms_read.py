@@ -4,8 +4,8 @@ Shared by ``tcm compare``, ``tcm report`` and anyone else who needs a whole reco
 one :class:`Recording` with its root properties and, per group, the ``Time`` axis and one float64
 array per channel, with channel names in file order and their units.
 
-Errors are :class:`RecordingError` (a ``ValueError``) with a one-line message that names the file,
-so a CLI command can print it as is and exit with code 2.
+Errors are :class:`RecordingError` (a :class:`host.errors.BadInput` and a ``ValueError``) with a
+one-line message that names the file, which the CLI prints as is and exits with code 2.
 """
 from __future__ import annotations
 
@@ -15,10 +15,11 @@ from pathlib import Path
 import numpy as np
 
 from host import layout
+from host.errors import BadInput
 
 
-class RecordingError(ValueError):
-    """The file is missing, not a TDMS file, or not a recording of the layout."""
+class RecordingError(BadInput, ValueError):
+    """The file is missing, not a TDMS file, or not a recording of the layout (exit code 2)."""
 
 
 @dataclass

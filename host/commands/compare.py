@@ -1,0 +1,93 @@
+"""`tcm compare MEAS.tdms SIM.tdms`: measurement vs. simulation (seed paper, section 4).
+
+The computation lives in :mod:`host.compare`; this module parses options, prints the rich tables
+and writes the report files. Bad input raises :class:`host.errors.BadInput` (one line, exit 2).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from host.errors import BadInput
+
+DEFAULT_OUT = Path("compare-out")
+
+Force = Annotated[bool, typer.Option("--force", help="Overwrite existing output files.")]
+
+
+def compare(
+    measurement: Annotated[Path, typer.Argument(help="TDMS recording of the measurement.", show_default=False)],
+    simulation: Annotated[Path, typer.Argument(help="TDMS recording of the simulation (tcm replay).", show_default=False)],
+    out: Annotated[Path, typer.Option("--out", help="Folder for compare.md, compare.csv and the PNG plots.")] = DEFAULT_OUT,
+    window: Annotated[str, typer.Option("--window", metavar="T0:T1",
+                                        help="Time window of the velocity statistics (Table 2), s; t0 <= t < t1.")] = "0:10",
+    threshold: Annotated[float, typer.Option("--threshold", metavar="PMV",
+                                             help="PMV regarded as neutral: time to first PMV >= this.")] = 0.0,
+    force: Force = False,
+) -> None:
+    """Compare a measurement with a simulation: velocity statistics per probe, RMSE and mean
+    difference per channel, time to neutral PMV, end-of-run differences; Markdown, CSV and PNG."""
+    import math
+
+    from host import compare as cmp
+    from host.tdms_read import read_recording
+
+    if not math.isfinite(threshold):
+        raise BadInput(f"--threshold {threshold}: must be a finite PMV value")
+    win = cmp.parse_window(window)
+    # Refuse existing outputs before the (possibly long) reading.
+    cmp.OutputSet(out, cmp.output_names(), force=force, error=cmp.CompareError).check_only()
+    meas = read_recording(measurement)
+    sim = read_recording(simulation)
+    result = cmp.compare_recordings(meas, sim, win, threshold)
+    written = cmp.write_outputs(result, out, force=force)
+    print_comparison(result, written)
+
+
+def print_comparison(c, written) -> None:
+    """The comparison as rich tables on stdout."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from host import compare as cmp
+
+    console = Console()
+    t2 = Table(title=f"Velocity per probe, {c.window[0]:g} s to {c.window[1]:g} s (Table 2)", title_justify="left")
+    t2.add_column("probe")
+    for h in cmp.TABLE2_HEADER[1:]:
+        t2.add_column(h.replace(" meas", "\nmeas").replace(" sim", "\nsim"), justify="right",
+                      style="cyan" if "meas" in h else "yellow")
+    for row in cmp.table2_rows(c):
+        t2.add_row(*row)
+    console.print(t2)
+
+    td = Table(title="Differences over time (simulation - measurement)", title_justify="left")
+    for i, h in enumerate(cmp.DIFF_HEADER):
+        td.add_column(h, justify="left" if i < 3 else "right")
+    for row in cmp.diff_rows(c):
+        td.add_row(*row)
+    console.print(td)
+
+    nd = c.neutral_diff
+    console.print(f"Time to PMV >= {c.threshold:g}: measurement [cyan]{cmp.neutral_text(c.neutral_meas)}[/], "
+                  f"simulation [yellow]{cmp.neutral_text(c.neutral_sim)}[/]"
+                  + (f", difference {nd:+g} s" if nd is not None else ""))
+    if c.end:
+        te = Table(title="End of run", title_justify="left")
+        for i, h in enumerate(cmp.END_HEADER):
+            te.add_column(h, justify="left" if i == 0 else "right")
+        for row in cmp.end_rows(c):
+            te.add_row(*row)
+        console.print(te)
+    for g, om, os_ in c.only:
+        if om:
+            console.print(f"[dim]{g}: only in the measurement: {', '.join(om)}[/]")
+        if os_:
+            console.print(f"[dim]{g}: only in the simulation: {', '.join(os_)}[/]")
+    for g, lacking in c.missing_groups:
+        console.print(f"[dim]group {g} missing in the {' and '.join(lacking)}[/]")
+    for n in c.notes:
+        console.print(f"[dim]{n}[/]")
+    console.print("Wrote " + ", ".join(str(p) for p in written))

@@ -1,0 +1,289 @@
+"""PNG plots of ``tcm compare`` and ``tcm report`` (matplotlib, Agg, no pyplot state).
+
+matplotlib is imported inside the functions so that importing the CLI stays fast. Every function
+writes one PNG to ``path`` and returns the path. Conventions: measurement blue, simulation orange,
+time in s on the x axis, units in every axis label.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+MEAS_COLOR = "tab:blue"
+SIM_COLOR = "tab:orange"
+DPI = 110
+#: ISO 7730 Table A.1 bands (upper limits of |PMV|, DR %, PPD %) and their shading colours.
+PMV_BANDS = ((0.2, "A"), (0.5, "B"), (0.7, "C"))
+DR_BANDS = ((10.0, "A"), (20.0, "B"), (30.0, "C"))
+PPD_BANDS = ((6.0, "A"), (10.0, "B"), (15.0, "C"))
+BAND_COLORS = {"A": "#b7e4b0", "B": "#e1f0b5", "C": "#fbefc4"}
+
+
+def _figure(w, h, **kw):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(w, h), dpi=DPI, **kw)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def _save(fig, path):
+    fig.savefig(path, format="png", dpi=DPI)
+    return path
+
+
+def _grid(n, max_cols=4):
+    ncols = max(1, min(max_cols, n))
+    return math.ceil(n / ncols), ncols
+
+
+def _no_data(ax, text="no data"):
+    ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", color="0.5")
+
+
+# --------------------------------------------------------------------------- compare
+
+
+def velocity_window(path, traces, probes, window, labels=("measurement", "simulation")):
+    """Small multiples: velocity of each probe over the window, both sources.
+
+    ``traces[probe] = (t_meas, v_meas, t_sim, v_sim)``.
+    """
+    n = max(1, len(probes))
+    nrows, ncols = _grid(n)
+    fig = _figure(3.3 * ncols, 2.3 * nrows + 0.9, layout="constrained")
+    axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False)
+    for k, ax in enumerate(axes.flat):
+        if k >= len(probes):
+            ax.set_visible(False)
+            continue
+        p = probes[k]
+        tm, vm, ts, vs = traces[p]
+        ax.plot(tm, vm, color=MEAS_COLOR, lw=1.1, label=f"measurement ({labels[0]})")
+        ax.plot(ts, vs, color=SIM_COLOR, lw=1.1, label=f"simulation ({labels[1]})")
+        if not (np.isfinite(vm).any() or np.isfinite(vs).any()):
+            _no_data(ax)
+        ax.set_title(p, fontsize=10)
+        ax.set_ylim(bottom=0)
+        ax.grid(alpha=0.3)
+        if k % ncols == 0:
+            ax.set_ylabel("velocity (m/s)")
+        if k // ncols == nrows - 1 or k + ncols >= len(probes):
+            ax.set_xlabel("time (s)")
+            ax.xaxis.set_tick_params(labelbottom=True)
+    handles, lbls = axes.flat[0].get_legend_handles_labels()
+    fig.legend(handles, lbls, loc="outside lower center", ncols=2, frameon=False)
+    w1 = "end" if not math.isfinite(window[1]) else f"{window[1]:g} s"
+    fig.suptitle(f"Air velocity per probe, window {window[0]:g} s to {w1}")
+    return _save(fig, path)
+
+
+def _neutral_marker(ax, t, color, label):
+    if t is None:
+        return
+    ax.axvline(t, color=color, ls="--", lw=1)
+    ax.annotate(f"{label}: {t:g} s", xy=(t, 0.02), xycoords=("data", "axes fraction"),
+                rotation=90, ha="right", va="bottom", fontsize=8, color=color)
+
+
+def pmv_compare(path, meas, sim, threshold=0.0, neutral_meas=None, neutral_sim=None):
+    """PMV over time of both sources, the neutral threshold and the time each first reaches it."""
+    fig = _figure(8.5, 4.4, layout="constrained")
+    ax = fig.subplots()
+    _pmv_bands(ax)
+    (tm, pm), (ts, ps) = meas, sim
+    ax.plot(tm, pm, color=MEAS_COLOR, lw=1.2, label="measurement")
+    ax.plot(ts, ps, color=SIM_COLOR, lw=1.2, label="simulation")
+    ax.axhline(threshold, color="0.3", lw=0.8, ls=":", label=f"threshold PMV = {threshold:g}")
+    _neutral_marker(ax, neutral_meas, MEAS_COLOR, "measurement")
+    _neutral_marker(ax, neutral_sim, SIM_COLOR, "simulation")
+    ax.set_ylim(-3.2, 3.2)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("PMV (-)")
+    ax.set_title("PMV over time")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper left", fontsize=8)
+    return _save(fig, path)
+
+
+def rmse_bars(path, rows, unit="K"):
+    """Horizontal bars: RMSE per temperature channel; ``rows = [(quantity, channel, rmse)]``."""
+    rows = list(rows)
+    n = max(1, len(rows))
+    fig = _figure(7.5, 1.2 + 0.22 * n, layout="constrained")
+    ax = fig.subplots()
+    if not rows:
+        _no_data(ax, "no common temperature channel")
+    else:
+        quantities = list(dict.fromkeys(q for q, _, _ in rows))
+        cmap = ["tab:red", "tab:purple", "tab:green", "tab:brown", "tab:cyan"]
+        colors = {q: cmap[i % len(cmap)] for i, q in enumerate(quantities)}
+        y = np.arange(len(rows))
+        vals = np.array([r if r is not None and math.isfinite(r) else np.nan for _, _, r in rows])
+        ax.barh(y, np.nan_to_num(vals), color=[colors[q] for q, _, _ in rows])
+        for yi, v in zip(y, vals):
+            ax.text(0 if not math.isfinite(v) else v, yi, " -" if not math.isfinite(v) else f" {v:.2f}",
+                    va="center", fontsize=7)
+        ax.set_yticks(y, [f"{c}" for _, c, _ in rows], fontsize=8)
+        ax.invert_yaxis()
+        from matplotlib.patches import Patch
+
+        ax.legend([Patch(color=colors[q]) for q in quantities], quantities, fontsize=8, loc="lower right")
+        finite = vals[np.isfinite(vals)]
+        ax.set_xlim(0, (finite.max() * 1.15) if finite.size and finite.max() > 0 else 1)
+    ax.set_xlabel(f"RMSE simulation vs. measurement ({unit})")
+    ax.set_title("Temperature RMSE per channel")
+    ax.grid(axis="x", alpha=0.3)
+    return _save(fig, path)
+
+
+# --------------------------------------------------------------------------- report
+
+
+def _pmv_bands(ax):
+    prev = 0.0
+    for lim, name in reversed(PMV_BANDS):  # C first, A painted on top
+        ax.axhspan(-lim, lim, color=BAND_COLORS[name], zorder=0, lw=0)
+    for lim, name in PMV_BANDS:
+        ax.text(1.003, (lim + prev) / 2, name, transform=ax.get_yaxis_transform(), fontsize=7,
+                va="center", ha="left", color="0.35")
+        prev = lim
+
+
+def _band_patches(bands, unit_text):
+    from matplotlib.patches import Patch
+
+    return [Patch(color=BAND_COLORS[n], label=f"cat. {n}: {unit_text} {lim:g}") for lim, n in bands]
+
+
+def velocities(path, t, channels: dict, title="Air velocity per probe"):
+    """Small multiples: velocity of each probe over the whole recording."""
+    names = list(channels)
+    nrows, ncols = _grid(max(1, len(names)))
+    fig = _figure(3.3 * ncols, 2.2 * nrows + 0.6, layout="constrained")
+    axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False)
+    for k, ax in enumerate(axes.flat):
+        if k >= len(names):
+            ax.set_visible(False)
+            continue
+        v = channels[names[k]]
+        ax.plot(t, v, color=MEAS_COLOR, lw=0.6)
+        if not np.isfinite(v).any():
+            _no_data(ax)
+        ax.set_title(names[k], fontsize=10)
+        ax.set_ylim(bottom=0)
+        ax.grid(alpha=0.3)
+        if k % ncols == 0:
+            ax.set_ylabel("velocity (m/s)")
+        if k + ncols >= len(names):
+            ax.set_xlabel("time (s)")
+            ax.xaxis.set_tick_params(labelbottom=True)
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def temperatures(path, air=None, thermocouples=None, operative=None):
+    """Three stacked panels: probe air temperatures, thermocouples, operative temperature.
+
+    Each argument is ``(t, {name: values})`` or None.
+    """
+    panels = [("Probe air temperatures", air), ("Thermocouples", thermocouples),
+              ("Operative temperature", operative)]
+    fig = _figure(10, 8.5, layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
+    for ax, (title, data) in zip(axes, panels):
+        ax.set_title(title, fontsize=10, loc="left")
+        ax.set_ylabel("temperature (°C)")
+        ax.grid(alpha=0.3)
+        if not data or not data[1]:
+            _no_data(ax, "not in this recording")
+            continue
+        t, chans = data
+        if title == "Thermocouples" and len(chans) > 10:
+            m = np.vstack(list(chans.values()))
+            for y in m:
+                ax.plot(t, y, color="tab:red", lw=0.4, alpha=0.35)
+            import warnings
+
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                lo, mean, hi = np.nanmin(m, 0), np.nanmean(m, 0), np.nanmax(m, 0)
+            ax.fill_between(t, lo, hi, color="tab:red", alpha=0.12, lw=0, label=f"range of {len(chans)} sites")
+            ax.plot(t, mean, color="darkred", lw=1.6, label=f"mean of {len(chans)} sites")
+            ax.plot([], [], color="tab:red", lw=0.6, alpha=0.6, label="individual sites")
+            ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
+        else:
+            for name, y in chans.items():
+                ax.plot(t, y, lw=0.9, label=name)
+            ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
+    axes[-1].set_xlabel("time (s)")
+    fig.suptitle("Temperatures")
+    return _save(fig, path)
+
+
+def _shade_false(ax, t, ok, label):
+    """Grey background where ``ok`` is false (e.g. PMV not applicable)."""
+    if t.size == 0:
+        return
+    bad = ~ok
+    if not bad.any():
+        return
+    edges = np.flatnonzero(np.diff(np.r_[0, bad.astype(np.int8), 0]))
+    step = float(np.median(np.diff(t))) if t.size > 1 else 1.0
+    first = True
+    for a, b in zip(edges[::2], edges[1::2]):
+        ax.axvspan(t[a], t[b - 1] + step, color="0.85", alpha=0.6, lw=0, zorder=0.5,
+                   label=label if first else None)
+        first = False
+
+
+def pmv_ppd(path, t, pmv, ppd, applicable=None, neutral=None):
+    """PMV (ISO 7730 category bands A/B/C shaded) and PPD over time."""
+    fig = _figure(9.5, 6.5, layout="constrained")
+    ax1, ax2 = fig.subplots(2, 1, sharex=True)
+    _pmv_bands(ax1)
+    if applicable is not None:
+        _shade_false(ax1, t, np.asarray(applicable) == 1, "PMV not applicable (ISO 7730)")
+    ax1.plot(t, pmv, color="k", lw=1.0, label="PMV")
+    if neutral is not None:
+        _neutral_marker(ax1, neutral, "tab:blue", "PMV >= 0")
+    ax1.set_ylim(-3.2, 3.2)
+    ax1.set_ylabel("PMV (-)")
+    ax1.grid(alpha=0.3)
+    h, lbl = ax1.get_legend_handles_labels()
+    ax1.legend(h + _band_patches(PMV_BANDS, "|PMV| <"), lbl + [f"cat. {n}: |PMV| < {x:g}" for x, n in PMV_BANDS],
+               fontsize=7, loc="upper left")
+    ax1.set_title("PMV with ISO 7730 categories", fontsize=10, loc="left")
+    for lim, name in reversed(PPD_BANDS):
+        ax2.axhspan(0, lim, color=BAND_COLORS[name], zorder=0, lw=0)
+    ax2.plot(t, ppd, color="tab:purple", lw=1.0, label="PPD")
+    ax2.set_ylim(0, 101)
+    ax2.set_ylabel("PPD (%)")
+    ax2.set_xlabel("time (s)")
+    ax2.grid(alpha=0.3)
+    ax2.legend(fontsize=7, loc="upper right")
+    ax2.set_title("PPD (bands: PPD < 6 / 10 / 15 %)", fontsize=10, loc="left")
+    return _save(fig, path)
+
+
+def draught(path, t, channels: dict):
+    """DR per probe over time with the ISO 7730 DR category bands."""
+    fig = _figure(9.5, 4.8, layout="constrained")
+    ax = fig.subplots()
+    for lim, name in reversed(DR_BANDS):
+        ax.axhspan(0, lim, color=BAND_COLORS[name], zorder=0, lw=0)
+    for name, y in channels.items():
+        ax.plot(t, y, lw=1.0, label=name)
+    if not channels:
+        _no_data(ax, "no Draught group in this recording")
+    ax.set_ylim(0, 101)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("draught rate DR (%)")
+    ax.set_title("Draught rate per probe (bands: DR < 10 / 20 / 30 %, categories A / B / C)")
+    ax.grid(alpha=0.3)
+    h, lbl = ax.get_legend_handles_labels()
+    ax.legend(h + _band_patches(DR_BANDS, "DR <"), lbl + [f"cat. {n}: DR < {x:g} %" for x, n in DR_BANDS],
+              fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
+    return _save(fig, path)
