@@ -1,0 +1,77 @@
+"""Benchmark: PMV/PPD of 10**6 random inputs (issue 3). Target >= 2.5 M samples/s, one core.
+
+Run: ``.venv/bin/python bench/pmv.py`` (or with a Python that has pythermalcomfort installed
+to print it side by side; it is never a dependency). Inputs are uniform in the ISO 7730
+ranges (ta 10-30 degC, tr 10-40 degC, vr 0-1 m/s, rh 0-100 %, met 0.8-4, clo 0-2), fixed seed.
+The figure is the best of several repetitions (the machine is shared).
+"""
+
+import os
+import pathlib
+import sys
+import time
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1]))
+
+import numpy as np  # noqa: E402
+
+import comfort  # noqa: E402
+
+N = 10 ** 6
+TARGET = 2.5e6
+REPEAT = int(os.environ.get("BENCH_REPEAT", "5"))
+
+
+def inputs(n=N, seed=7730):
+    rng = np.random.default_rng(seed)
+    return dict(ta=rng.uniform(10, 30, n), tr=rng.uniform(10, 40, n), vr=rng.uniform(0, 1, n),
+                rh=rng.uniform(0, 100, n), met=rng.uniform(0.8, 4, n), clo=rng.uniform(0, 2, n))
+
+
+def best_rate(fn, repeat=REPEAT):
+    best = np.inf
+    out = None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return N / best, out
+
+
+def main():
+    x = inputs()
+    print(f"comfort.pmv_ppd: {N:,} random inputs in the ISO 7730 ranges, best of {REPEAT}")
+    rate_raw, ours_raw = best_rate(lambda: comfort.pmv_ppd(**x, limit_inputs=False))
+    rate_lim, _ = best_rate(lambda: comfort.pmv_ppd(**x))
+    print(f"  comfort, raw model      : {rate_raw / 1e6:6.2f} M samples/s  "
+          f"({rate_raw / TARGET:.2f} x the 2.5 M/s target)")
+    print(f"  comfort, limit_inputs   : {rate_lim / 1e6:6.2f} M samples/s  "
+          f"({rate_lim / TARGET:.2f} x target)")
+    try:
+        from pythermalcomfort.models import pmv_ppd_iso
+    except ImportError:
+        print("  pythermalcomfort        : not importable, column skipped")
+        return 0 if rate_raw >= TARGET else 1
+    import pythermalcomfort
+
+    def ptc():
+        return pmv_ppd_iso(tdb=x["ta"], tr=x["tr"], vr=x["vr"], rh=x["rh"], met=x["met"],
+                           clo=x["clo"], wme=0.0, model="7730-2005", limit_inputs=False,
+                           round_output=False)
+
+    rate_ptc, theirs = best_rate(ptc, repeat=max(1, REPEAT // 2))
+    d_pmv = np.abs(np.asarray(theirs.pmv) - ours_raw.pmv)
+    d_ppd = np.abs(np.asarray(theirs.ppd) - ours_raw.ppd)
+    i = int(np.nanargmax(d_pmv))
+    print(f"  pythermalcomfort {pythermalcomfort.__version__:7s}: {rate_ptc / 1e6:6.2f} M samples/s "
+          f"(pmv_ppd_iso, model 7730-2005, default call)")
+    print(f"  largest difference      : {d_pmv[i]:.2e} PMV, {np.nanmax(d_ppd):.2e} % PPD "
+          f"(median {np.nanmedian(d_pmv):.1e} PMV); at ta={x['ta'][i]:.2f} tr={x['tr'][i]:.2f} "
+          f"vr={x['vr'][i]:.3f} rh={x['rh'][i]:.1f} met={x['met'][i]:.2f} clo={x['clo'][i]:.2f}")
+    print("  (pythermalcomfort stops its clothing-temperature iteration with the loose Annex D "
+          "rule; comfort solves it to 1e-8 K)")
+    return 0 if rate_raw >= TARGET else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
