@@ -9,6 +9,7 @@ import sys
 import typer
 
 from host.commands import inspect as inspect_cmd
+from host.commands import record as record_cmd
 from host.errors import BadInput, RunFailed
 
 app = typer.Typer(no_args_is_help=True, add_completion=False, pretty_exceptions_enable=False,
@@ -21,6 +22,7 @@ def _options(debug: bool = typer.Option(False, "--debug", help="Show tracebacks 
     _state["debug"] = debug
 
 
+app.command("record")(record_cmd.record)
 app.command("inspect")(inspect_cmd.inspect)
 
 

@@ -697,6 +697,9 @@ def _write_all(c: Comparison, outs: OutputSet, plots) -> None:
     plots.pmv_compare(outs.temp("pmv.png"), c.pmv_meas, c.pmv_sim, c.threshold,
                       c.neutral_meas, c.neutral_sim)
     temp_diffs = [d for d in c.diffs if d.unit in ("C", "degC", "°C")]
-    plots.rmse_bars(outs.temp("temperature_rmse.png"), [(d.label, d.channel, d.rmse) for d in temp_diffs])
+    tags = {layout.AIR_TEMPERATURE: "probe air", layout.HUMIDITY: "humidity probe"}
+    plots.rmse_bars(outs.temp("temperature_rmse.png"),
+                    [(d.label, f"{d.channel} ({tags[d.group]})" if d.group in tags else d.channel, d.rmse)
+                     for d in temp_diffs])
     outs.temp_text(MARKDOWN_NAME, markdown(c, PLOT_NAMES))
     outs.temp_text(CSV_NAME, csv_text(c))

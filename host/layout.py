@@ -38,18 +38,21 @@ COMFORT_CHANNELS = (  # (channel, ComfortBlock attribute, unit, TDMS dtype)
     ("PPD", "ppd", "%", "float64"),
     ("PMV model", "pmv_model", "", "float64"),
     ("PMV applicable", "pmv_applicable", "", "uint8"),
-    ("Applicability flags", "applicability", "", "uint16"),
+    ("Applicability flags", "applicability", "", "int32"),
     ("Mean radiant temperature", "tr_c", "C", "float64"),
     ("Air temperature", "ta_c", "C", "float64"),
     ("Relative air velocity", "vr_m_s", "m/s", "float64"),
     ("Relative humidity", "rh_pct", "%", "float64"),
     ("Vertical temperature difference", "delta_t_v_k", "K", "float64"),
     ("PD vertical", "pd_vertical_pct", "%", "float64"),
-    ("Category PMV", "category_pmv", "", "uint8"),
-    ("Category vertical", "category_vertical", "", "uint8"),
+    ("Category PMV", "category_pmv", "", "int8"),
+    ("Category vertical", "category_vertical", "", "int8"),
 )
 TIME = "Time"  # every group: seconds on the device clock from the recording's time origin
 PRESSURE_CHANNEL = "Ambient pressure"
+RELATIVE_HUMIDITY_CHANNEL = "Relative humidity"
+HUMIDITY_TEMPERATURE_CHANNEL = "Air temperature"
+LOST_STATUS = 255  # VelocityStatus of a sample lost on the link (the value is NaN)
 
 SOURCE_MEASUREMENT = "measurement"
 SOURCE_SIMULATION = "simulation"

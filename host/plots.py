@@ -96,15 +96,17 @@ def pmv_compare(path, meas, sim, threshold=0.0, neutral_meas=None, neutral_sim=N
     (tm, pm), (ts, ps) = meas, sim
     ax.plot(tm, pm, color=MEAS_COLOR, lw=1.2, label="measurement")
     ax.plot(ts, ps, color=SIM_COLOR, lw=1.2, label="simulation")
-    ax.axhline(threshold, color="0.3", lw=0.8, ls=":", label=f"threshold PMV = {threshold:g}")
+    ax.axhline(threshold, color="0.3", lw=0.8, ls=":", label=f"neutral threshold PMV = {threshold:g}")
     _neutral_marker(ax, neutral_meas, MEAS_COLOR, "measurement")
     _neutral_marker(ax, neutral_sim, SIM_COLOR, "simulation")
     ax.set_ylim(-3.2, 3.2)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("PMV (-)")
-    ax.set_title("PMV over time")
+    ax.set_title("PMV over time, measurement and simulation")
     ax.grid(alpha=0.3)
-    ax.legend(loc="upper left", fontsize=8)
+    h, lbl = ax.get_legend_handles_labels()
+    ax.legend(h + _band_patches(PMV_BANDS, "|PMV| <"), lbl + [f"ISO 7730 cat. {n}: |PMV| < {x:g}" for x, n in PMV_BANDS],
+              loc="upper left", fontsize=8)
     return _save(fig, path)
 
 
@@ -127,7 +129,7 @@ def rmse_bars(path, rows, unit="K"):
             ax.text(0 if not math.isfinite(v) else v, yi, " -" if not math.isfinite(v) else f" {v:.2f}",
                     va="center", fontsize=7)
         ax.set_yticks(y, [f"{c}" for _, c, _ in rows], fontsize=8)
-        ax.invert_yaxis()
+        ax.set_ylim(len(rows) - 0.4, -0.6)  # first row on top, no empty margins
         from matplotlib.patches import Patch
 
         ax.legend([Patch(color=colors[q]) for q in quantities], quantities, fontsize=8, loc="lower right")

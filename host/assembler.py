@@ -1,0 +1,98 @@
+"""SAMPLES batches to rows on each group's regular time grid, on the recording's time axis.
+
+Recording time (s) = (device time - origin) / 1e6 + offset, where the origin is the device time
+of the first sample; after a device restart (its clock starts again) the origin is taken anew
+and the offset continues the axis after the last row, so time stays monotonic. Rows sit on the
+grid ``t0 + k / rate`` of their group; a sample that did not arrive is a row of NaN with status
+LOST_STATUS at its grid time, never an invented value; a sample at a grid point already
+written (a duplicate) is dropped. When the device announces a new rate (a GROUP message: the
+CFD shim does so for a velocity-freeze phase at the coupling interval) a new grid segment starts
+at the group's next sample; no rows are filled across that boundary.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from host.framereader import SampleBatch
+from host.layout import LOST_STATUS
+from host.session import DeviceInfo
+
+
+@dataclass
+class Rows:
+    """Rows of one group: ``values`` float64 and ``status`` uint8 of shape (n, channels)."""
+
+    group: int
+    t_s: np.ndarray
+    values: np.ndarray
+    status: np.ndarray
+
+
+class _Grid:
+    def __init__(self, rate_hz: float):
+        self.dt_s = 1.0 / rate_hz
+        self.t0_s: float | None = None
+        self.last_k = -1  # rows written so far - 1; row k of a grid segment is k_base + its index
+        self.k_base = 0
+
+
+class Assembler:
+    """Turns SampleBatch events of one device into Rows; see the module docstring."""
+
+    def __init__(self, info: DeviceInfo):
+        self._grids = {g: _Grid(info.groups[g].rate_hz) for g in info.groups}
+        self._counts = {g: info.groups[g].n_channels for g in info.groups}
+        self.origin_us: int | None = None
+        self.first_origin_us: int | None = None
+        self._offset_s = 0.0
+        self._last_t_s = 0.0
+        self._last_wall = time.monotonic()
+        self.last_t_s: dict = {}
+
+    def set_rate(self, group: int, rate_hz: float) -> None:
+        """The device announced a new rate: a new grid starts at the group's next sample."""
+        grid = self._grids.get(group)
+        if grid is None or abs(1.0 / rate_hz - grid.dt_s) < 1e-12:
+            return
+        grid.dt_s = 1.0 / rate_hz
+        grid.t0_s = None
+        grid.k_base = grid.last_k + 1
+
+    def restart(self) -> None:
+        """The device restarted: continue the axis after the last row (plus the wall-clock gap)."""
+        gap = max(time.monotonic() - self._last_wall, max(g.dt_s for g in self._grids.values()))
+        self._offset_s = self._last_t_s + gap
+        self.origin_us = None
+
+    def add(self, batch: SampleBatch) -> Rows | None:
+        grid = self._grids.get(batch.group)
+        if grid is None or batch.values.shape[1] != self._counts[batch.group]:
+            return None  # a group the channel table did not announce
+        if self.origin_us is None:
+            self.origin_us = int(batch.t_us[0])
+            if self.first_origin_us is None:
+                self.first_origin_us = self.origin_us
+        t_s = (batch.t_us - self.origin_us) / 1e6 + self._offset_s
+        if grid.t0_s is None:
+            grid.t0_s = float(t_s[0])
+        k = grid.k_base + np.rint((t_s - grid.t0_s) / grid.dt_s).astype(np.int64)
+        previous = np.maximum.accumulate(np.concatenate(([grid.last_k], k[:-1])))
+        keep = k > previous
+        if not keep.any():
+            return None
+        k = k[keep]
+        n_rows = int(k[-1] - grid.last_k)
+        index = k - grid.last_k - 1
+        values = np.full((n_rows, batch.values.shape[1]), np.nan)
+        status = np.full((n_rows, batch.values.shape[1]), LOST_STATUS, dtype=np.uint8)
+        values[index] = batch.values[keep]
+        status[index] = batch.status[keep]
+        rows_t = grid.t0_s + grid.dt_s * (np.arange(grid.last_k + 1, k[-1] + 1) - grid.k_base)
+        grid.last_k = int(k[-1])
+        self._last_t_s = max(self._last_t_s, float(rows_t[-1]))
+        self._last_wall = time.monotonic()
+        self.last_t_s[batch.group] = float(rows_t[-1])
+        return Rows(batch.group, rows_t, values, status)

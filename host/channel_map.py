@@ -1,0 +1,79 @@
+"""Where each quantity sits in a device's SAMPLES, from its CHANNEL descriptors.
+
+The host trusts only what the device says: probes are the fast group's velocity channels in slot
+order, each paired by name with an air-temperature channel; thermocouples, the operative probe,
+the humidity probe and an optional barometer are found by sensor type and quantity.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from host import layout
+from host.errors import BadInput
+from host.session import DeviceInfo
+from protocol import manikin as M
+
+
+@dataclass
+class ChannelMap:
+    fast_group: int
+    slow_group: int
+    probe_names: list
+    probe_locations: list
+    v_slots: list
+    ta_slots: list
+    tc_names: list
+    tc_locations: list
+    tc_slots: list
+    op_name: str
+    op_slot: int
+    rh_slot: int
+    rh_temp_slot: int | None
+    pressure_slot: int | None
+
+    @classmethod
+    def from_device(cls, info: DeviceInfo, where: str) -> "ChannelMap":
+        """Build the map; BadInput naming what is missing from the device's channel table."""
+        def find(sensor, quantity, group=None):
+            return [c for c in info.channels if c.sensor == sensor and c.quantity == quantity
+                    and (group is None or c.group == group)]
+
+        velocity = sorted(find(M.S_ANEMOMETER, M.Q_VELOCITY), key=lambda c: c.slot)
+        if not velocity:
+            raise BadInput(f"{where}: the device reports no anemometer velocity channel")
+        fast = velocity[0].group
+        air = {c.name: c for c in find(M.S_ANEMOMETER, M.Q_AIR_TEMPERATURE, fast)}
+        missing = [c.name for c in velocity if c.name not in air]
+        if missing:
+            raise BadInput(f"{where}: no air temperature channel for probe {missing[0]!r}")
+        op = find(M.S_OPERATIVE, M.Q_OPERATIVE_TEMPERATURE)
+        rh = find(M.S_HYGROMETER, M.Q_RELATIVE_HUMIDITY)
+        if not op or not rh:
+            raise BadInput(f"{where}: the device reports no {'operative temperature' if not op else 'humidity'} channel")
+        slow = op[0].group
+        if slow == fast or rh[0].group != slow:
+            raise BadInput(f"{where}: operative and humidity channels must share the slow group")
+        tcs = sorted(find(M.S_THERMOCOUPLE, M.Q_AIR_TEMPERATURE, slow), key=lambda c: c.slot)
+        rh_temp = find(M.S_HYGROMETER, M.Q_AIR_TEMPERATURE, slow)
+        baro = find(M.S_BAROMETER, M.Q_PRESSURE, slow)
+        return cls(
+            fast_group=fast, slow_group=slow,
+            probe_names=[c.name for c in velocity], probe_locations=[c.location for c in velocity],
+            v_slots=[c.slot for c in velocity], ta_slots=[air[c.name].slot for c in velocity],
+            tc_names=[c.name for c in tcs], tc_locations=[c.location for c in tcs],
+            tc_slots=[c.slot for c in tcs], op_name=op[0].name, op_slot=op[0].slot,
+            rh_slot=rh[0].slot, rh_temp_slot=rh_temp[0].slot if rh_temp else None,
+            pressure_slot=baro[0].slot if baro else None)
+
+    def sensor_channels(self) -> dict:
+        """TDMS sensor group -> [(channel name, unit)] in the order the columns are written."""
+        probes = self.probe_names
+        return {
+            layout.VELOCITY: [(name, "m/s") for name in probes],
+            layout.VELOCITY_STATUS: [(name, "") for name in probes],
+            layout.AIR_TEMPERATURE: [(name, "C") for name in probes],
+            layout.THERMOCOUPLES: [(name, "C") for name in self.tc_names],
+            layout.OPERATIVE_TEMPERATURE: [(self.op_name, "C")],
+            layout.HUMIDITY: [(layout.RELATIVE_HUMIDITY_CHANNEL, "%"), (layout.HUMIDITY_TEMPERATURE_CHANNEL, "C")],
+            layout.PRESSURE: [(layout.PRESSURE_CHANNEL, "Pa")],
+        }

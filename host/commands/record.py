@@ -1,0 +1,61 @@
+"""`tcm record`: record a manikin (or a virtual one) into a TDMS file with comfort values."""
+from __future__ import annotations
+
+import signal
+from contextlib import ExitStack
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from host import options as O
+from host.live import LiveDisplay
+from host.ports import open_port
+from host.recorder import Recorder, Settings
+from host.session import Session
+
+
+def _sigterm_as_interrupt(*_args) -> None:
+    raise KeyboardInterrupt
+
+
+def run_recording(port: str, out: Path, settings: Settings, *, raw: Path | None, live: bool,
+                  force: bool, default_speed: str = "max", display=None) -> "Recorder":
+    """Validate outputs, open the port, record; the shared core of record and replay."""
+    O.check_output(out, force)
+    if raw is not None:
+        O.check_output(raw, force)
+    signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
+    with ExitStack() as stack:
+        device = open_port(port, default_speed=default_speed)
+        stack.callback(device.close)
+        raw_file = stack.enter_context(open(raw, "wb")) if raw is not None else None
+        session = Session(device, raw=raw_file)
+        view = display if display is not None else stack.enter_context(LiveDisplay(live))
+        recorder = Recorder(session, out, settings, display=view)
+        recorder.result = recorder.run()
+        return recorder
+
+
+def record(
+    port: O.Port,
+    out: O.Out,
+    duration: O.Duration = None,
+    clo: O.Clo = O.DEFAULT_CLO,
+    met: O.Met = O.DEFAULT_MET,
+    wme: O.Wme = 0.0,
+    pressure: O.Pressure = None,
+    tu_window: O.TuWindow = O.DEFAULT_TU_WINDOW_S,
+    raw: Annotated[Path | None, typer.Option(help="Also save every byte received as a raw capture.")] = None,
+    no_live: Annotated[bool, typer.Option("--no-live", help="Plain periodic lines instead of the live table.")] = False,
+    force: O.Force = False,
+) -> None:
+    """Record sensor data and comfort values from a manikin into a TDMS file."""
+    settings = Settings(clo=clo, met=met, wme=wme, pressure_pa=pressure, tu_window_s=tu_window,
+                        duration_s=duration)
+    recorder = run_recording(port, out, settings, raw=raw, live=not no_live, force=force)
+    result = recorder.result
+    for level, text in recorder.session.logs:
+        typer.echo(f"device: {text}", err=True)
+    typer.echo(f"{result.path}: {result.t_s:,.0f} s of device time, {result.frames:,} frames, "
+               f"{result.lost_frames} lost, {result.restarts} restarts ({result.end_reason})")

@@ -1,0 +1,311 @@
+"""One recording: device events in, TDMS rows and comfort values out, streaming in bounded memory.
+
+The pipeline: Session (bytes, frames, handshake) -> Assembler (rows on each group's time grid)
+-> TdmsSink (sensor groups) and comfort.StreamingEvaluator (comfort groups) -> live display.
+Everything received is written however the recording ends: the end of --duration, an END from a
+finite source, the end of a capture, Ctrl-C, or a vanished device (then RunFailed, exit code 1).
+"""
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+
+import comfort
+from host import layout
+from host.assembler import Assembler, Rows
+from host.channel_map import ChannelMap
+from host.errors import RunFailed
+from host.framereader import SampleBatch
+from host.ports import DeviceLost
+from host.session import Session
+from host.tdms_sink import TdmsSink
+from host.version import SOFTWARE_VERSION
+from protocol import codec
+from protocol import constants as C
+
+DEFAULT_PRESSURE_PA = 101325.0
+IDLE_TIMEOUT_S = 10.0
+
+
+@dataclass
+class Settings:
+    """What the user chose for a recording (validated by the CLI)."""
+
+    clo: float
+    met: float
+    wme: float = 0.0
+    pressure_pa: float | None = None  # None: the barometer if the device has one, else 101325 Pa
+    tu_window_s: float = 60.0
+    duration_s: float | None = None  # device time
+
+
+@dataclass
+class LiveState:
+    """The latest values, for the live display."""
+
+    t_s: float = 0.0
+    probe_names: list = field(default_factory=list)
+    v_m_s: np.ndarray | None = None
+    ta_c: np.ndarray | None = None
+    t_op_c: float = float("nan")
+    rh_pct: float = float("nan")
+    pmv: float = float("nan")
+    ppd: float = float("nan")
+    dr_pct: np.ndarray | None = None
+    fault_flags: int = 0
+    frames_per_s: float = 0.0
+    lost_frames: int = 0
+    crc_errors: int = 0
+    restarts: int = 0
+    duration_s: float | None = None
+
+
+@dataclass
+class Result:
+    end_reason: str
+    path: Path
+    frames: int
+    t_s: float
+    restarts: int
+    lost_frames: int
+
+
+def _source_of(board: str) -> str:
+    return layout.SOURCE_SIMULATION if board.startswith("cfd") else layout.SOURCE_MEASUREMENT
+
+
+class Recorder:
+    """Record from ``session`` into ``out``; ``display`` gets ``update(LiveState)`` calls."""
+
+    def __init__(self, session: Session, out: Path, settings: Settings, display=None):
+        self.session = session
+        self.out = Path(out)
+        self.settings = settings
+        self.display = display
+        self.live = LiveState(duration_s=settings.duration_s)
+        self._sink: TdmsSink | None = None
+        self._evaluator = None
+        self._pressure_pa = settings.pressure_pa
+        self._frames_at = (time.monotonic(), 0)
+
+    # -- setup ---------------------------------------------------------------------------------
+    def _open(self) -> None:
+        info = self.session.handshake()
+        self.info = info
+        self.map = ChannelMap.from_device(info, self.session.port.name)
+        fast, slow = self.map.fast_group, self.map.slow_group
+        self.live.probe_names = self.map.probe_names
+        self.assembler = Assembler(info)
+        channels = {g: [(n, u, "uint8" if g == layout.VELOCITY_STATUS else "float64") for n, u in chs]
+                    for g, chs in self.map.sensor_channels().items()}
+        channels[layout.COMFORT] = [(n, u, d) for n, _, u, d in layout.COMFORT_CHANNELS]
+        for group, _, unit in layout.PROBE_COMFORT_GROUPS:
+            channels[group] = [(n, unit, "float64") for n in self.map.probe_names]
+        rate_fast, rate_slow = info.groups[fast].rate_hz, info.groups[slow].rate_hz
+        rates = {g: (rate_fast if g in (layout.VELOCITY, layout.VELOCITY_STATUS, layout.AIR_TEMPERATURE)
+                     else rate_slow) for g in channels}
+        s = self.settings
+        root = {
+            "name": self.out.stem, "source": _source_of(info.board), "device_id": info.device_id,
+            "firmware_version": info.firmware_version, "board": info.board,
+            "protocol_version": info.protocol_version, "software_version": SOFTWARE_VERSION,
+            "start_time": datetime.now(timezone.utc), "port": self.session.port.name,
+            "clothing_clo": s.clo, "metabolic_rate_met": s.met, "external_work_met": s.wme,
+            "ambient_pressure_pa": self._pressure_pa if self._pressure_pa is not None else DEFAULT_PRESSURE_PA,
+            "pressure_source": "user" if self._pressure_pa is not None else (
+                "barometer" if self.map.pressure_slot is not None else "default"),
+            "tu_window_s": s.tu_window_s, "rate_fast_hz": rate_fast, "rate_slow_hz": rate_slow,
+        }
+        self._sink = TdmsSink(self.out, root, channels, rates)
+
+    def _make_evaluator(self, slow_rows: Rows) -> None:
+        if self._pressure_pa is None:
+            self._pressure_pa = DEFAULT_PRESSURE_PA
+            if self.map.pressure_slot is not None:
+                readings = slow_rows.values[:, self.map.pressure_slot]
+                finite = readings[np.isfinite(readings)]
+                if len(finite):
+                    self._pressure_pa = float(finite[0])
+        s = self.settings
+        self._evaluator = comfort.StreamingEvaluator(
+            self.map.probe_names, self.map.probe_locations, self.map.tc_locations, clo=s.clo, met=s.met,
+            wme=s.wme, pressure_pa=self._pressure_pa, tu_window_s=s.tu_window_s)
+        for t_s, v, ta, frozen in self._early_fast:
+            self._evaluator.add_fast(t_s, v, ta, frozen)
+        self._early_fast = []
+
+    # -- the loop ------------------------------------------------------------------------------
+    def run(self) -> Result:
+        self._early_fast = []
+        self._open()
+        end_reason = None
+        failure = None
+        try:
+            self.session.start()
+            last_data = time.monotonic()
+            while end_reason is None:
+                events = self.session.read_events()
+                now = time.monotonic()
+                if events:
+                    last_data = now
+                    end_reason = self._handle(events)
+                elif self.session.port.exhausted:
+                    end_reason = "end of stream"
+                elif now - last_data > IDLE_TIMEOUT_S:
+                    raise RunFailed(f"{self.session.port.name}: no data from the device for {IDLE_TIMEOUT_S:.0f} s")
+                if end_reason is None and self._duration_reached():
+                    end_reason = "duration"
+                self._refresh_display(now)
+        except KeyboardInterrupt:
+            end_reason = "interrupted"
+        except DeviceLost as exc:
+            end_reason = "device lost"
+            failure = RunFailed(f"{self.session.port.name}: device lost ({exc}); "
+                                f"everything received is in {self.out}")
+        except RunFailed as exc:
+            end_reason = "failed"
+            failure = exc
+        finally:
+            self.session.stop()
+            self._finish(end_reason or "failed")
+        if failure is not None:
+            raise failure
+        return Result(end_reason, self.out, self.session.reader.counts.frames, self.live.t_s,
+                      self.session.restarts, self.session.reader.counts.lost_frames)
+
+    def _duration_reached(self) -> bool:
+        d = self.settings.duration_s
+        if d is None:
+            return False
+        last = self.assembler.last_t_s
+        return all(last.get(g, -1.0) >= d - 1e-9 for g in (self.map.fast_group, self.map.slow_group))
+
+    def _handle(self, events: list) -> str | None:
+        for event in events:
+            if isinstance(event, SampleBatch):
+                rows = self.assembler.add(event)
+                if rows is not None:
+                    self._route(rows)
+                continue
+            if event.fields is None:
+                continue
+            if event.type == C.T_STATUS:
+                self.live.fault_flags = event.fields["fault_flags"]
+            elif event.type == C.T_LOG:
+                self.session.logs.append((event.fields["level"], event.fields["text"]))
+            elif event.type == C.T_GROUP:
+                self.assembler.set_rate(event.fields["group"], event.fields["rate_mhz"] / 1000.0)
+            elif event.type == C.T_HELLO:
+                self._restarted()
+            elif event.type == C.T_END:
+                return "end of stream"
+        return None
+
+    def _restarted(self) -> None:
+        """An unsolicited HELLO: the device rebooted. Ask for its table again and go on."""
+        self.session.restarts += 1
+        self.live.restarts = self.session.restarts
+        self.session.logs.append((C.LOG_WARNING, "device restarted; recording goes on"))
+        previous = self.info
+        info = self.session.handshake()
+        if not info.same_table(previous):
+            raise RunFailed(f"{self.session.port.name}: the device restarted with another channel table")
+        self.assembler.restart()
+        self.session.start()
+
+    def _trim(self, rows: Rows) -> Rows:
+        d = self.settings.duration_s
+        if d is None or rows.t_s[-1] <= d + 1e-9:
+            return rows
+        keep = rows.t_s <= d + 1e-9
+        return Rows(rows.group, rows.t_s[keep], rows.values[keep], rows.status[keep])
+
+    def _route(self, rows: Rows) -> None:
+        rows = self._trim(rows)
+        if len(rows.t_s) == 0:
+            return
+        m, sink, t = self.map, self._sink, rows.t_s
+        if rows.group == m.fast_group:
+            v = rows.values[:, m.v_slots]
+            ta = rows.values[:, m.ta_slots]
+            status = rows.status[:, m.v_slots]
+            sink.add(layout.VELOCITY, t, list(v.T))
+            sink.add(layout.VELOCITY_STATUS, t, list(status.T))
+            sink.add(layout.AIR_TEMPERATURE, t, list(ta.T))
+            frozen = status == C.ST_FROZEN
+            if self._evaluator is None:
+                self._early_fast.append((t, v, ta, frozen))
+            else:
+                self._evaluator.add_fast(t, v, ta, frozen)
+            self.live.v_m_s, self.live.ta_c = v[-1], ta[-1]
+        elif rows.group == m.slow_group:
+            if self._evaluator is None:
+                self._make_evaluator(rows)
+            tc = rows.values[:, m.tc_slots]
+            op = rows.values[:, m.op_slot]
+            rh = rows.values[:, m.rh_slot]
+            nan = np.full(len(t), np.nan)
+            rh_t = rows.values[:, m.rh_temp_slot] if m.rh_temp_slot is not None else nan
+            p = rows.values[:, m.pressure_slot] if m.pressure_slot is not None else np.full(len(t), self._pressure_pa)
+            sink.add(layout.THERMOCOUPLES, t, list(tc.T))
+            sink.add(layout.OPERATIVE_TEMPERATURE, t, [op])
+            sink.add(layout.HUMIDITY, t, [rh, rh_t])
+            sink.add(layout.PRESSURE, t, [p])
+            self._evaluator.add_slow(t, op, rh, tc)
+            self.live.t_op_c, self.live.rh_pct = float(op[-1]), float(rh[-1])
+        self.live.t_s = max(self.live.t_s, float(t[-1]))
+        self._write_comfort(final=False)
+
+    def _write_comfort(self, final: bool) -> None:
+        if self._evaluator is None:
+            return
+        block = self._evaluator.pop(final=final)
+        if block is None or len(block) == 0:
+            return
+        if self.settings.duration_s is not None:
+            keep = block.t_s <= self.settings.duration_s + 1e-9
+            if not keep.all():
+                block = _select(block, keep)
+        self._sink.add(layout.COMFORT, block.t_s,
+                       [getattr(block, attr) for _, attr, _, _ in layout.COMFORT_CHANNELS])
+        for group, attr, _ in layout.PROBE_COMFORT_GROUPS:
+            self._sink.add(group, block.t_s, list(getattr(block, attr).T))
+        self.live.pmv, self.live.ppd = float(block.pmv[-1]), float(block.ppd[-1])
+        self.live.dr_pct = block.dr_pct[-1]
+
+    def _refresh_display(self, now: float) -> None:
+        counts = self.session.reader.counts
+        since, frames = self._frames_at
+        if now - since >= 1.0:
+            self.live.frames_per_s = (counts.frames - frames) / (now - since)
+            self._frames_at = (now, counts.frames)
+        self.live.lost_frames, self.live.crc_errors = counts.lost_frames, counts.crc_errors
+        if self.display is not None:
+            self.display.update(self.live)
+
+    def _finish(self, end_reason: str) -> None:
+        if self._sink is None:
+            return
+        self._write_comfort(final=True)
+        counts = self.session.reader.counts
+        self._sink.close({
+            "end_reason": end_reason, "frames": counts.frames, "lost_frames": counts.lost_frames,
+            "crc_errors": counts.crc_errors, "framing_errors": counts.framing_errors,
+            "device_restarts": self.session.restarts, "recorded_s": self.live.t_s,
+            "device_time_origin_us": self.assembler.first_origin_us or 0,
+            "ambient_pressure_pa": self._pressure_pa if self._pressure_pa is not None else DEFAULT_PRESSURE_PA,
+        })
+
+
+def _select(block, keep):
+    """The rows ``keep`` of a ComfortBlock."""
+    values = {}
+    for f in dataclasses.fields(block):
+        value = getattr(block, f.name)
+        values[f.name] = value[keep] if isinstance(value, np.ndarray) else value
+    return type(block)(**values)
