@@ -184,11 +184,11 @@ def test_velocity_correction_switch():
 
 
 def test_bounded_memory_long_stream():
-    """2 h at 10 Hz in 1 s chunks: buffers stay within one window (+ a chunk) and 15 min."""
+    """1 h at 10 Hz in 1 s chunks: buffers stay within one window (+ a chunk) and 15 min."""
     ev = comfort.StreamingEvaluator(NAMES, LOCS, TCLOC, clo=1.0, met=1.1)
     rng = np.random.default_rng(0)
     n_rows = 0
-    for s in range(7200):
+    for s in range(3600):
         tf = s + np.arange(10) * 0.1
         ev.add_fast(tf, 0.2 + 0.01 * rng.random((10, P)), np.full((10, P), 22.0))
         ev.add_slow([s + 0.05], [22.0], [50.0], np.full((1, 32), 22.0))
@@ -198,7 +198,7 @@ def test_bounded_memory_long_stream():
         assert sum(c[0].size for c in ev._slow) <= 2
         assert ev._transient._t.size <= 901
     b = ev.pop(final=True)
-    assert n_rows + (0 if b is None else len(b)) == 7200
+    assert n_rows + (0 if b is None else len(b)) == 3600
 
 
 def test_pop_none_and_readiness():

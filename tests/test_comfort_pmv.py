@@ -287,3 +287,63 @@ def test_relative_air_velocity():
     assert comfort.relative_air_velocity(0.1, 1.0) == pytest.approx(0.1)
     assert comfort.relative_air_velocity(0.1, 0.8) == pytest.approx(0.1)
     assert comfort.relative_air_velocity(0.1, 1.6) == pytest.approx(0.28)
+
+
+# --- why the Table D.1 tolerance is 0.01: the Annex D program's loose stopping rule ----------
+def annex_d_program(ta, tr, vr, rh, met, clo, wme=0.0):
+    """The ISO 7730 Annex D computer program transcribed literally, with its stopping rule
+    |XN - XF| > 0.00015 (units of 100 K) on the damped iteration."""
+    pa = rh * 10 * math.exp(16.6536 - 4030.183 / (ta + 235))
+    icl = 0.155 * clo
+    m, w = met * 58.15, wme * 58.15
+    mw = m - w
+    fcl = 1 + 1.29 * icl if icl <= 0.078 else 1.05 + 0.645 * icl
+    hcf = 12.1 * math.sqrt(vr)
+    taa, tra = ta + 273, tr + 273
+    tcla = taa + (35.5 - ta) / (3.5 * icl + 0.1)
+    p1 = icl * fcl
+    p2, p3, p4 = p1 * 3.96, p1 * 100, p1 * taa
+    p5 = 308.7 - 0.028 * mw + p2 * (tra / 100) ** 4
+    xn, xf = tcla / 100, tcla / 50
+    hc = hcf
+    while abs(xn - xf) > 0.00015:
+        xf = (xf + xn) / 2
+        hc = max(hcf, 2.38 * abs(100 * xf - taa) ** 0.25)
+        xn = (p5 + p4 * hc - p2 * xf ** 4) / (100 + p3 * hc)
+    tcl = 100 * xn - 273
+    hl = (3.05e-3 * (5733 - 6.99 * mw - pa) + (0.42 * (mw - 58.15) if mw > 58.15 else 0)
+          + 1.7e-5 * m * (5867 - pa) + 0.0014 * m * (34 - ta)
+          + 3.96 * fcl * (xn ** 4 - (tra / 100) ** 4) + fcl * hc * (tcl - ta))
+    return (0.303 * math.exp(-0.036 * m) + 0.028) * (mw - hl)
+
+
+def test_loose_annex_d_rule_explains_table_tolerance():
+    """Why 0.01 and not the printed rounding: neither the literal Annex D program nor the
+    converged model reproduces every Table D.1 row to 0.005 (runs 3 and 10 are 0.006-0.007
+    away for both), but both are within 0.01 of every row; and the converged model differs from
+    the literal program by less than 0.01 on 2000 random ISO-range inputs (the issue's "up to
+    0.009"), and by more than 1e-3 on some, so the two really are different numbers."""
+    for row in ROWS:
+        p = annex_d_program(row["ta"], row["tr"], row["vr"], row["rh"], row["met"], row["clo"])
+        assert abs(p - row["pmv"]) <= 0.01, row["run"]
+    rng = np.random.default_rng(11)
+    n = 2000
+    x = [rng.uniform(10, 30, n), rng.uniform(10, 40, n), rng.uniform(0, 1, n),
+         rng.uniform(0, 100, n), rng.uniform(0.8, 4, n), rng.uniform(0, 2, n)]
+    ours = comfort.pmv_ppd(*x, limit_inputs=False).pmv
+    prog = np.array([annex_d_program(*a) for a in zip(*x)])
+    d = np.abs(ours - prog)
+    assert d.max() < 0.01 and d.max() > 1e-3
+
+
+def test_import_is_light():
+    """`import comfort` pulls in no scipy/matplotlib/pandas and costs < 0.3 s beyond numpy."""
+    import subprocess
+    import sys
+    code = ("import time, sys, numpy; t = time.perf_counter(); import comfort; "
+            "dt = time.perf_counter() - t; "
+            "bad = [m for m in ('scipy', 'matplotlib', 'pandas', 'numba') if m in sys.modules]; "
+            "print(dt, bad)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         cwd=str(pathlib.Path(comfort.__file__).resolve().parents[1])).stdout.split(maxsplit=1)
+    assert float(out[0]) < 0.3 and out[1].strip() == "[]"
