@@ -39,6 +39,38 @@ def _grid(n, max_cols=4):
     return math.ceil(n / ncols), ncols
 
 
+def block_mean(t, y, block_s):
+    """Means of ``y`` over consecutive blocks of ``block_s`` seconds (NaN-aware): (t_mid, mean).
+
+    For display only: lets a long 10 Hz trace show its slow course instead of a solid band.
+    """
+    t = np.asarray(t, dtype=np.float64)
+    y = np.asarray(y, dtype=np.float64)
+    if t.size == 0 or block_s <= 0:
+        return t, y
+    k = np.floor((t - t[0]) / block_s).astype(np.int64)
+    nb = int(k[-1]) + 1
+    ok = np.isfinite(y)
+    cnt = np.bincount(k[ok], minlength=nb)
+    tot = np.bincount(k[ok], weights=y[ok], minlength=nb)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.where(cnt > 0, tot / cnt, np.nan)
+    return t[0] + (np.arange(nb) + 0.5) * block_s, mean
+
+
+def _display_block(t, max_points=1500):
+    """Block length (s) that leaves about ``max_points`` points of a trace, or 0 if it is short."""
+    if t.size <= max_points * 2:
+        return 0.0
+    span = float(t[-1] - t[0])
+    step = float(np.median(np.diff(t)))
+    raw = span / max_points
+    for nice in (0.5, 1, 2, 5, 10, 20, 30, 60, 120, 300, 600):
+        if nice >= raw and nice > step:
+            return float(nice)
+    return raw
+
+
 def _no_data(ax, text="no data"):
     ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", color="0.5")
 
@@ -145,13 +177,8 @@ def rmse_bars(path, rows, unit="K"):
 
 
 def _pmv_bands(ax):
-    prev = 0.0
     for lim, name in reversed(PMV_BANDS):  # C first, A painted on top
         ax.axhspan(-lim, lim, color=BAND_COLORS[name], zorder=0, lw=0)
-    for lim, name in PMV_BANDS:
-        ax.text(1.003, (lim + prev) / 2, name, transform=ax.get_yaxis_transform(), fontsize=7,
-                va="center", ha="left", color="0.35")
-        prev = lim
 
 
 def _band_patches(bands, unit_text):
@@ -160,18 +187,29 @@ def _band_patches(bands, unit_text):
     return [Patch(color=BAND_COLORS[n], label=f"cat. {n}: {unit_text} {lim:g}") for lim, n in bands]
 
 
-def velocities(path, t, channels: dict, title="Air velocity per probe"):
-    """Small multiples: velocity of each probe over the whole recording."""
+def velocities(path, t, channels: dict, title="Air velocity per probe", mean_s=10.0):
+    """Small multiples: velocity of each probe over the whole recording.
+
+    Long traces show the samples faintly and, on top, their means over ``mean_s`` seconds.
+    """
     names = list(channels)
     nrows, ncols = _grid(max(1, len(names)))
-    fig = _figure(3.3 * ncols, 2.2 * nrows + 0.6, layout="constrained")
+    fig = _figure(3.3 * ncols, 2.2 * nrows + 0.9, layout="constrained")
     axes = fig.subplots(nrows, ncols, sharex=True, squeeze=False)
+    t = np.asarray(t, dtype=np.float64)
+    long_trace = t.size > 1 and (t[-1] - t[0]) > 20 * mean_s
+    rate = 1.0 / float(np.median(np.diff(t))) if t.size > 1 else math.nan
     for k, ax in enumerate(axes.flat):
         if k >= len(names):
             ax.set_visible(False)
             continue
         v = channels[names[k]]
-        ax.plot(t, v, color=MEAS_COLOR, lw=0.6)
+        if long_trace:
+            ax.plot(t, v, color=MEAS_COLOR, lw=0.4, alpha=0.3, label=f"samples ({rate:.3g} Hz)")
+            tb, vb = block_mean(t, v, mean_s)
+            ax.plot(tb, vb, color="navy", lw=1.0, label=f"{mean_s:g} s means")
+        else:
+            ax.plot(t, v, color=MEAS_COLOR, lw=0.8, label="samples")
         if not np.isfinite(v).any():
             _no_data(ax)
         ax.set_title(names[k], fontsize=10)
@@ -182,6 +220,9 @@ def velocities(path, t, channels: dict, title="Air velocity per probe"):
         if k + ncols >= len(names):
             ax.set_xlabel("time (s)")
             ax.xaxis.set_tick_params(labelbottom=True)
+    if names:
+        handles, lbls = axes.flat[0].get_legend_handles_labels()
+        fig.legend(handles, lbls, loc="outside lower center", ncols=2, frameon=False)
     fig.suptitle(title)
     return _save(fig, path)
 
@@ -217,8 +258,12 @@ def temperatures(path, air=None, thermocouples=None, operative=None):
             ax.plot([], [], color="tab:red", lw=0.6, alpha=0.6, label="individual sites")
             ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
         else:
+            block = _display_block(np.asarray(t))
             for name, y in chans.items():
-                ax.plot(t, y, lw=0.9, label=name)
+                tb, yb = block_mean(t, y, block) if block else (t, y)
+                ax.plot(tb, yb, lw=0.9, label=name)
+            if block:
+                ax.set_title(f"{title} ({block:g} s means)", fontsize=10, loc="left")
             ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
     axes[-1].set_xlabel("time (s)")
     fig.suptitle("Temperatures")

@@ -185,8 +185,13 @@ def write_report(rec: Recording, out_dir, force: bool = False) -> tuple[list, Su
     outs.check()
     try:
         vel = _group_data(rec, layout.VELOCITY)
+        tu_window = rec.prop("tu_window_s", 10.0)
+        try:
+            tu_window = float(tu_window) if float(tu_window) > 0 else 10.0
+        except (TypeError, ValueError):
+            tu_window = 10.0
         plots.velocities(outs.temp("velocity.png"), *(vel if vel else (np.empty(0), {})),
-                         title=f"Air velocity per probe ({rec.source}, {rec.path.name})")
+                         title=f"Air velocity per probe ({rec.source}, {rec.path.name})", mean_s=tu_window)
         plots.temperatures(outs.temp("temperatures.png"), _group_data(rec, layout.AIR_TEMPERATURE),
                            _group_data(rec, layout.THERMOCOUPLES), _group_data(rec, layout.OPERATIVE_TEMPERATURE))
         c = rec.group(layout.COMFORT)
