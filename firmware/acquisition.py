@@ -1,0 +1,102 @@
+"""Build the drivers, readers, groups and the channel table from a configuration and a board.
+
+Channel order (index = position in the CHANNEL table; slot = position in its group's SAMPLES):
+fast group 0: velocity of every anemometer probe, then air temperature of every probe;
+slow group 1: every thermocouple, the operative temperature, relative humidity, the humidity
+sensor's temperature, then the pressure when a barometer is present.
+"""
+from protocol import constants as C
+from protocol import codec, manikin
+
+import config
+import lut
+import sampler
+from drivers import ads1115, bmp280, max31856, max31865, sht4x
+
+ADC_SHIFT = 8  # calibration table step: 256 counts
+
+
+def calibration_lut(cal, full_scale_uv, path):
+    """A Lut from the ADS1115 count (0..32767) to the calibrated quantity."""
+    fn = config.check_calibration(cal, path)
+    volts_per_count = full_scale_uv / 1e6 / 32768.0
+    return lut.build(lambda count: fn(count * volts_per_count), 0, 32767, ADC_SHIFT)
+
+
+class Acquisition:
+    """Everything the app needs: ``groups`` (fast, slow), ``channels`` (CHANNEL field tuples)
+    and ``errors`` (texts of problems found while setting up, sent as LOG warnings)."""
+
+    def __init__(self, board, cfg):
+        self.errors = []
+        self.channels = []
+        fast, slow = [], []  # (name, quantity, location, sensor)
+        pga = config.ADC_PGA_MV.index(cfg["adc"]["pga_mv"])
+        adcs = [ads1115.ADS1115(board.i2c, a, pga=pga) for a in cfg["adc"]["addresses"]]
+        probes = cfg["anemometers"]
+        v_luts, t_luts = [], []
+        for i, p in enumerate(probes):
+            path = "anemometers[%d]" % i
+            v_luts.append(calibration_lut(p["velocity"], adcs[0].full_scale_uv, path + ".velocity"))
+            t_luts.append(calibration_lut(p["temperature"], adcs[0].full_scale_uv,
+                                          path + ".temperature"))
+        n_p = len(probes)
+        for p in probes:
+            fast.append((p["name"], manikin.Q_VELOCITY, p["location"], manikin.S_ANEMOMETER))
+        for p in probes:
+            fast.append((p["name"], manikin.Q_AIR_TEMPERATURE, p["location"], manikin.S_ANEMOMETER))
+        anem = sampler.AnemometerReader(
+            adcs, [p["adc"] for p in probes], [p["v_input"] for p in probes],
+            [p["t_input"] for p in probes], v_luts, t_luts, 0, n_p)
+
+        tc_type = config.TC_TYPES[cfg["thermocouple_type"]]
+        tcs = []
+        for i, t in enumerate(cfg["thermocouples"]):
+            tcs.append(max31856.MAX31856(board.spi, board.tc_cs(i), tc_type, cfg["mains_hz"]))
+            slow.append((t["name"], manikin.Q_AIR_TEMPERATURE, t["location"], manikin.S_THERMOCOUPLE))
+        tc_reader = sampler.ThermocoupleReader(tcs, 0)
+
+        op = cfg["operative"]
+        table = max31865.cvd_table(op["r0"], op["r_ref"])
+        rtd = max31865.MAX31865(board.spi, board.rtd_cs(), table, op["wires"], cfg["mains_hz"])
+        op_reader = sampler.OperativeReader(rtd, len(slow))
+        slow.append((op["name"], manikin.Q_OPERATIVE_TEMPERATURE, op["location"], manikin.S_OPERATIVE))
+
+        hum = cfg["humidity"]
+        sht = sht4x.SHT4x(board.i2c, hum["address"])
+        hum_reader = sampler.HumidityReader(sht, len(slow), len(slow) + 1)
+        slow.append((hum["name"], manikin.Q_RELATIVE_HUMIDITY, hum["location"], manikin.S_HYGROMETER))
+        slow.append((hum["name"] + " sensor", manikin.Q_AIR_TEMPERATURE, hum["location"],
+                     manikin.S_HYGROMETER))
+        slow_readers = [tc_reader, op_reader, hum_reader]
+
+        baro = cfg["barometer"]
+        if baro["enabled"]:
+            chip = bmp280.BMP280(board.i2c, baro["address"])
+            try:
+                chip.setup()
+                slow_readers.append(sampler.BarometerReader(chip, len(slow)))
+                slow.append((baro["name"], manikin.Q_PRESSURE, baro["location"],
+                             manikin.S_BAROMETER))
+            except (OSError, ValueError) as e:
+                if baro["enabled"] is True:
+                    self.errors.append("barometer at 0x%02x: not found (%s)" % (baro["address"], e))
+
+        for reader in [anem] + slow_readers:
+            reader.init()
+        rates = cfg["rates_mhz"]
+        self.groups = []
+        for gid, (readers, descs) in enumerate(((
+                [anem], fast), (slow_readers, slow))):
+            frame = codec.SamplesFrame(gid, len(descs))
+            self.groups.append(sampler.Group(gid, manikin.GROUP_NAMES[gid], rates[gid],
+                                             len(descs), readers, frame))
+            for slot, (name, quantity, location, sensor) in enumerate(descs):
+                self.channels.append((len(self.channels), gid, slot, name, quantity,
+                                      manikin.UNITS[quantity], location, sensor))
+        # STATUS flag of each slot, for fault-change logs
+        self.tc_reader = tc_reader
+        self.op_reader = op_reader
+        self.hum_reader = hum_reader
+        self.anem_reader = anem
+        _ = C

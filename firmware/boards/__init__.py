@@ -1,0 +1,1 @@
+"""Boards: ``pico`` (real machine.SPI/I2C/Pin/WDT) and ``sim`` (fake buses and the ThermoCab)."""

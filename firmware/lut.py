@@ -1,0 +1,90 @@
+"""Integer lookup tables: calibrations evaluated per reading without a float object.
+
+A table is built once at configuration time (floats allowed there) from any monotonic or smooth
+function; per reading it is evaluated by integer linear interpolation on a uniform grid
+``x0 + k * 2**shift``. Values are fixed point: ``y = ys[k] / 2**frac``. The builder chooses ``frac``
+so that every stored value and every interpolation product stays below 2**29, which keeps the
+arithmetic in the RP2040's 31-bit small ints (no heap-allocated big integers).
+"""
+from array import array
+
+_LIMIT = 1 << 29
+MAX_FRAC = 24
+
+
+class Lut:
+    """A fixed-point function of an integer, by linear interpolation; eval() allocates nothing."""
+
+    def __init__(self, x0, shift, ys, frac):
+        self.x0 = x0
+        self.shift = shift
+        self.mask = (1 << shift) - 1
+        self.ys = ys
+        self.n = len(ys) - 1
+        self.frac = frac
+        self.x_max = x0 + (self.n << shift)
+
+    def inside(self, x):
+        """True when ``x`` lies on the table's grid range (no clamping needed)."""
+        return self.x0 <= x <= self.x_max
+
+    def eval(self, x):
+        """Interpolated ``y(x) * 2**frac`` as an int; ``x`` outside the range is clamped."""
+        d = x - self.x0
+        ys = self.ys
+        if d <= 0:
+            return ys[0]
+        k = d >> self.shift
+        if k >= self.n:
+            return ys[self.n]
+        y0 = ys[k]
+        return y0 + (((ys[k + 1] - y0) * (d & self.mask)) >> self.shift)
+
+    def value(self, x):
+        """Float convenience for tests and diagnostics (allocates; not for the sample loop)."""
+        return self.eval(x) / (1 << self.frac)
+
+
+def build(fn, x_lo, x_hi, shift, frac=None):
+    """Tabulate ``fn`` (float -> float) on ``[x_lo, x_hi]`` with step ``2**shift``.
+
+    ``frac`` is chosen as large as the 2**29 bound allows (at most MAX_FRAC) unless given.
+    Raises ValueError when the function is too steep or large for any usable precision.
+    """
+    step = 1 << shift
+    x0 = (x_lo >> shift) << shift
+    n = (x_hi - x0 + step - 1) >> shift
+    if n < 1:
+        n = 1
+    values = [float(fn(x0 + k * step)) for k in range(n + 1)]
+    max_abs = 0.0
+    max_dy = 0.0
+    for k in range(n + 1):
+        v = values[k]
+        if v != v or v in (float("inf"), float("-inf")):
+            raise ValueError("calibration is not finite at x=%d" % (x0 + k * step))
+        if abs(v) > max_abs:
+            max_abs = abs(v)
+        if k and abs(v - values[k - 1]) > max_dy:
+            max_dy = abs(v - values[k - 1])
+    if frac is None:
+        frac = MAX_FRAC
+        while frac > 0 and (max_abs * (1 << frac) >= _LIMIT or max_dy * (1 << frac) * step >= _LIMIT):
+            frac -= 1
+    if max_abs * (1 << frac) >= _LIMIT or max_dy * (1 << frac) * step >= _LIMIT:
+        raise ValueError("calibration out of the fixed-point range")
+    scale = 1 << frac
+    ys = array("i", [int(round(v * scale)) for v in values])
+    return Lut(x0, shift, ys, frac)
+
+
+def poly(coeffs):
+    """A float function ``sum(c[i] * x**i)`` (Horner); used only when building tables."""
+    cs = [float(c) for c in coeffs]
+
+    def fn(x):
+        y = 0.0
+        for c in reversed(cs):
+            y = y * x + c
+        return y
+    return fn
