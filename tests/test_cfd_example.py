@@ -86,8 +86,7 @@ def _series():
 
 def test_regenerates_identically(tmp_path):
     """The committed example is exactly what the generator writes (byte comparison)."""
-    out = gen.write_export(tmp_path / "ex")
-    gen.write_readme(out)
+    out = gen.write_all(tmp_path / "ex")
     committed = sorted(p.relative_to(EXAMPLE) for p in EXAMPLE.rglob("*") if p.is_file())
     fresh = sorted(p.relative_to(out) for p in out.rglob("*") if p.is_file())
     assert committed == fresh

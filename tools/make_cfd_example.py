@@ -103,17 +103,17 @@ def ellipsoid_nodes():
     """Surface nodes of a coarse ellipsoid mesh (156 mm x 55 mm, paper 3.1): (name, nx).
 
     nx is the x component of the outward normal, x pointing to the heated rear wall.
-    Names are the node ids used in tests/fixtures (930101...).
+    Names are the node ids of the ellipsoid's surface GRIDs in manikin-sensors.bdf (9300101...).
     """
-    nodes = [("930101", 0.0)]
+    nodes = [("9300101", 0.0)]
     k = 2
     for ring in range(4):
         polar = math.pi * (ring + 1) / 5
         for j in range(6):
             az = 2 * math.pi * j / 6
-            nodes.append(("9301%02d" % k, math.sin(polar) * math.cos(az)))
+            nodes.append(("93001%02d" % k, math.sin(polar) * math.cos(az)))
             k += 1
-    nodes.append(("9301%02d" % k, 0.0))
+    nodes.append(("93001%02d" % k, 0.0))
     return nodes
 
 
@@ -292,6 +292,92 @@ def write_export(out: Path, seed: int = SEED, flow_dt: float = FLOW_DT_S, flow_s
     return out
 
 
+# Sensor positions of the seated manikin in the ThermoCab, mm (x forward, y left, z up; origin on
+# the cabin floor below the seat's front edge). Made up, like the rest of the example.
+_BODY_MM = {
+    "head": (60.0, 0.0, 1230.0), "neck": (20.0, 0.0, 1110.0), "chest": (60.0, 0.0, 980.0),
+    "back": (-110.0, 0.0, 900.0), "abdomen": (80.0, 0.0, 820.0), "upper_arm": (0.0, 200.0, 930.0),
+    "forearm": (180.0, 220.0, 720.0), "hand": (320.0, 200.0, 680.0), "thigh": (200.0, 100.0, 600.0),
+    "knee": (420.0, 100.0, 560.0), "lower_leg": (470.0, 100.0, 330.0), "ankle": (500.0, 100.0, 110.0),
+    "foot": (580.0, 100.0, 40.0),
+}
+
+
+def _site_mm(name, loc, k):
+    x, y, z = _BODY_MM[loc]
+    if name.endswith(" right"):
+        y = -y if y else -60.0
+    elif name.endswith(" left"):
+        y = y if y else 60.0
+    return x + 7.0 * (k % 3), y, z - 11.0 * (k % 4)
+
+
+def _small(fields):
+    return "".join("%-8s" % f for f in fields).rstrip()
+
+
+def _nreal(x, width):
+    """A Nastran real that fits ``width`` characters with one blank to spare."""
+    for nd in range(min(width - 3, 6), 0, -1):
+        s = "%.*f" % (nd, x)
+        if len(s) < width:
+            return s
+    raise ValueError(x)
+
+
+def sensor_model_text() -> str:
+    """manikin-sensors.bdf: the sensor nodes of the example in all three GRID formats (docs/probes.md)."""
+    out = ["$ SYNTHETIC sensor model of the seated manikin in the ThermoCab (tools/make_cfd_example.py).",
+           "$ Sensor nodes by id range (docs/probes.md): 9100001+ anemometers, 9200001+ thermocouples,",
+           "$ 9300001 operative probe, 9400001 hygrometer. Units: mm. Formats: anemometers small field,",
+           "$ thermocouples alternately large field (GRID*) and free field, operative probe large field,",
+           "$ hygrometer free field.",
+           "SOL 101", "CEND", "TITLE = TCM sensor nodes", "BEGIN BULK"]
+    out.append("$ anemometer probes, small field, named by TCM-NAME comments")
+    for k, (name, loc) in enumerate(manikin.ANEMOMETER_PROBES):
+        nid = 9100001 + k
+        x, y, z = _site_mm(name, loc, k)
+        out.append("$ TCM-NAME %d %s" % (nid, name))
+        out.append(_small(["GRID", nid, "", _nreal(x, 8), _nreal(y, 8), _nreal(z + 25.0, 8)]))
+    out.append("$ thermocouples: named by their index in protocol/manikin.py")
+    for k, (name, loc) in enumerate(manikin.THERMOCOUPLE_SITES):
+        nid = 9200001 + k
+        x, y, z = _site_mm(name, loc, k)
+        if k % 2 == 0:
+            out.append("GRID*   " + "%-16d%-16s%-16s%-16s" % (nid, "", _nreal(x, 16), _nreal(y, 16)) + "*T%05d" % k)
+            out.append("*T%05d " % k + "%-16s" % _nreal(z, 16))
+        else:
+            out.append("GRID,%d,,%s,%s,%s" % (nid, _nreal(x, 16), _nreal(y, 16), _nreal(z, 16)))
+    out.append("$ operative-temperature ellipsoid: reference node (large field) and surface nodes")
+    out.append("GRID*   %-16d%-16s%-16s%-16s*OP" % (9300001, "0", "60.", "0."))
+    out.append("*OP     %-16s" % "1040.")
+    for k, (name, nx) in enumerate(ellipsoid_nodes()):
+        out.append(_small(["GRID", name, "", _nreal(60.0 + 27.5 * nx, 8), _nreal(0.0, 8), _nreal(1040.0 + 3 * k, 8)]))
+    out.append("RBE2    9300999 9300001 123456  " + "".join("%-8s" % n for n, _ in ellipsoid_nodes()[:5]) + "+R1")
+    out.append("+R1     " + "".join("%-8s" % n for n, _ in ellipsoid_nodes()[5:13]))
+    out.append("$ hygrometer, free field")
+    out.append("GRID,9400001,,90.,-40.,1000.")
+    out.append("$ a piece of the manikin's surface mesh (not sensors)")
+    out.append(_small(["GRID", 101, "", "0.", "0.", "1000."]))
+    out.append(_small(["GRID", 102, "5", "10.", "0.", "1000."]))
+    out.append(_small(["GRID", 103, "", "10.", "10.", "1.0+3"]))
+    out.append("CQUAD4  1       1       101     102     103     101")
+    out.append("ENDDATA")
+    return "\n".join(line.rstrip() for line in out) + "\n"
+
+
+def write_all(out: Path, seed: int = SEED) -> Path:
+    """The whole example directory: export, README, sensor model and its probe table."""
+    from tools import nastran
+    out = write_export(out, seed=seed)
+    write_readme(out)
+    (out / "manikin-sensors.bdf").write_text(sensor_model_text(), encoding="utf-8")
+    probes = nastran.probes_from_model(out / "manikin-sensors.bdf", scale=0.001)
+    (out / "probes.csv").write_text(nastran.format_probe_table(probes, "manikin-sensors.bdf (SYNTHETIC example)", 0.001),
+                                    encoding="utf-8")
+    return out
+
+
 def write_readme(out: Path):
     text = """# ThermoCab heat-up: SYNTHETIC CFD export
 
@@ -315,6 +401,10 @@ in the experiment); mean air temperature at 3600 s 25.9 C, 0.9 K above an assume
 (the paper gives only the difference); relative humidity about 50 %; operative temperature
 0.1 K below the air at the start (paper: 5.4 C operative).
 
+Also here: `manikin-sensors.bdf`, a synthetic Nastran model of the sensor nodes (GRID cards in
+small, large and free field format, docs/probes.md), and `probes.csv`, the probe table that
+`tcm probes from-nastran manikin-sensors.bdf --out probes.csv --scale 0.001` writes from it.
+
 Replay it as a virtual manikin: `python -m tools.cfd_shim examples/thermocab-heatup-cfd`.
 """
     (Path(out) / "README.md").write_text(text, encoding="utf-8")
@@ -335,8 +425,7 @@ def main(argv=None) -> int:
                      case="LARGE synthetic benchmark export (10 s at 1 kHz + %g h frozen at 1 s)" % args.hours,
                      progress=lambda name, i, n: print("%s %d/%d" % (name, i, n), file=sys.stderr))
     else:
-        write_export(out, seed=args.seed)
-        write_readme(out)
+        write_all(out, seed=args.seed)
     print(out)
     return 0
 

@@ -1,0 +1,38 @@
+"""`tcm probes from-nastran MODEL.bdf --out probes.csv`: the probe table of a Nastran model.
+
+Reads the manikin's sensor nodes (GRID cards in small, large and free field format, identified
+by id range and named by ``$ TCM-NAME`` comments or their index; docs/probes.md) and writes the
+probe table (probe, sensor, x, y, z, node) that a CFD case set-up script imports.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from host.errors import BadInput
+from tools.nastran import NastranError, write_probe_table
+
+app = typer.Typer(no_args_is_help=True, add_completion=False,
+                  help="Probe positions for CFD set-up from the manikin's Nastran model.")
+
+
+@app.callback()
+def _probes() -> None:
+    """Probe positions for CFD set-up from the manikin's Nastran model (docs/probes.md)."""
+
+
+@app.command("from-nastran")
+def from_nastran(
+    model: Annotated[Path, typer.Argument(help="Nastran bulk data file (.bdf/.nas/.dat).")],
+    out: Annotated[Path, typer.Option("--out", help="Probe table CSV to write.")],
+    force: Annotated[bool, typer.Option("--force", help="Overwrite OUT if it exists.")] = False,
+    scale: Annotated[float, typer.Option(help="Factor on the coordinates (0.001: mm model to m).")] = 1.0,
+) -> None:
+    """Write the probe table (probe, sensor, x, y, z, node) of MODEL's sensor nodes."""
+    try:
+        probes = write_probe_table(model, out, force=force, scale=scale)
+    except (NastranError, FileExistsError, ValueError) as exc:
+        raise BadInput(str(exc)) from None
+    typer.echo(f"{out}: {len(probes)} probes")
