@@ -1,7 +1,7 @@
 """SAMPLES batches to rows on each group's regular time grid, on the recording's time axis.
 
 Recording time (s) = (device time - origin) / 1e6 + offset, where the origin is the device time
-of the first sample; after a device restart (its clock starts again) the origin is taken anew
+of the first sample floored to a whole second (so a CFD replay's time is the simulation time); after a device restart (its clock starts again) the origin is taken anew
 and the offset continues the axis after the last row, so time stays monotonic. Rows sit on the
 grid ``t0 + k / rate`` of their group; a sample that did not arrive is a row of NaN with status
 LOST_STATUS at its grid time, never an invented value; a sample at a grid point already
@@ -72,7 +72,7 @@ class Assembler:
         if grid is None or batch.values.shape[1] != self._counts[batch.group]:
             return None  # a group the channel table did not announce
         if self.origin_us is None:
-            self.origin_us = int(batch.t_us[0])
+            self.origin_us = int(batch.t_us[0]) // 1_000_000 * 1_000_000
             if self.first_origin_us is None:
                 self.first_origin_us = self.origin_us
         t_s = (batch.t_us - self.origin_us) / 1e6 + self._offset_s

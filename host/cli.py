@@ -8,6 +8,7 @@ import sys
 
 import typer
 
+from host.commands import devices, replay as replay_cmd
 from host.commands import inspect as inspect_cmd
 from host.commands import record as record_cmd
 from host.errors import BadInput, RunFailed
@@ -23,7 +24,10 @@ def _options(debug: bool = typer.Option(False, "--debug", help="Show tracebacks 
 
 
 app.command("record")(record_cmd.record)
+app.command("replay")(replay_cmd.replay)
 app.command("inspect")(inspect_cmd.inspect)
+app.command("ports")(devices.ports)
+app.command("virtual")(devices.virtual)
 
 
 def main(argv: list[str] | None = None) -> None:

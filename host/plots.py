@@ -294,6 +294,9 @@ def pmv_ppd(path, t, pmv, ppd, applicable=None, neutral=None):
     if applicable is not None:
         _shade_false(ax1, t, np.asarray(applicable) == 1, "PMV not applicable (ISO 7730)")
     ax1.plot(t, pmv, color="k", lw=1.0, label="PMV")
+    if not np.isfinite(np.asarray(pmv, dtype=np.float64)).any():
+        _no_data(ax1, "no PMV in this recording")
+        _no_data(ax2, "no PPD in this recording")
     if neutral is not None:
         _neutral_marker(ax1, neutral, "tab:blue", "PMV >= 0")
     ax1.set_ylim(-3.2, 3.2)

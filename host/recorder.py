@@ -101,7 +101,8 @@ class Recorder:
         fast, slow = self.map.fast_group, self.map.slow_group
         self.live.probe_names = self.map.probe_names
         self.assembler = Assembler(info)
-        channels = {g: [(n, u, "uint8" if g == layout.VELOCITY_STATUS else "float64") for n, u in chs]
+        channels = {g: [(n, u, "uint8" if g == layout.VELOCITY_STATUS else "float64", props)
+                        for n, u, props in chs]
                     for g, chs in self.map.sensor_channels().items()}
         channels[layout.COMFORT] = [(n, u, d) for n, _, u, d in layout.COMFORT_CHANNELS]
         for group, _, unit in layout.PROBE_COMFORT_GROUPS:

@@ -119,7 +119,8 @@ class Session:
         info = None
         n_channels = n_groups = 0
         while time.monotonic() < deadline and not self.port.exhausted:
-            for event in self.read_events():
+            events = self.read_events()
+            for i, event in enumerate(events):
                 if not isinstance(event, codec.Message) or event.fields is None:
                     continue
                 f = event.fields
@@ -142,6 +143,7 @@ class Session:
                     self.logs.append((f["level"], f["text"]))
                 if info is not None and len(info.channels) >= n_channels and len(info.groups) >= n_groups:
                     info.channels.sort(key=lambda c: c.index)
+                    self._backlog = events[i + 1:] + self._backlog
                     return info
         return None
 

@@ -24,7 +24,11 @@ def _utc64(moment: datetime) -> np.datetime64:
 
 
 class TdmsSink:
-    """Append-only writer of one recording; ``channels`` maps group -> [(name, unit, dtype)]."""
+    """Append-only writer of one recording.
+
+    ``channels`` maps group -> [(name, unit, dtype)] or [(name, unit, dtype, properties)]; the
+    properties are written with the channel's first segment.
+    """
 
     def __init__(self, path: Path, root_properties: dict, channels: dict, rates_hz: dict,
                  *, flush_every_s: float = 1.0, min_data_s: float = 1.0, max_data_s: float = 600.0):
@@ -71,9 +75,9 @@ class TdmsSink:
             t_s = np.concatenate([p[0] for p in parts])
             first_t_s = float(t_s[0]) if len(t_s) else 0.0
             objects.append(self._channel(group, TIME, "s", t_s, first_t_s))
-            for i, (name, unit, dtype) in enumerate(self._channels[group]):
+            for i, (name, unit, dtype, *extra) in enumerate(self._channels[group]):
                 data = np.concatenate([np.asarray(p[1][i]) for p in parts]).astype(dtype)
-                objects.append(self._channel(group, name, unit, data, first_t_s))
+                objects.append(self._channel(group, name, unit, data, first_t_s, *extra))
             self._started.add(group)
             self._buffers[group] = []
             self._buffered_s[group] = 0.0
@@ -83,12 +87,13 @@ class TdmsSink:
             self.segments += 1
         self._last_flush = time.monotonic()
 
-    def _channel(self, group: str, name: str, unit: str, data: np.ndarray, first_t_s: float) -> ChannelObject:
+    def _channel(self, group: str, name: str, unit: str, data: np.ndarray, first_t_s: float,
+                 extra: dict | None = None) -> ChannelObject:
         properties = {}
         if group not in self._started:
             properties = {"unit_string": unit, "wf_start_time": self._start,
                           "wf_increment": 1.0 / self._rates[group], "wf_start_offset": first_t_s,
-                          "wf_samples": 1}
+                          "wf_samples": 1, **(extra or {})}
         return ChannelObject(group, name, data, properties=properties)
 
     def close(self, final_root_properties: dict | None = None) -> None:

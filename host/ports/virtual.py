@@ -11,7 +11,7 @@ import os
 import shutil
 import sys
 from pathlib import Path
-from urllib.parse import parse_qsl, urlsplit
+from urllib.parse import parse_qsl, unquote, urlsplit
 
 from host.errors import BadInput
 
@@ -35,7 +35,7 @@ def micropython_binary() -> str:
 
 def _query(url: str) -> tuple[str, list[tuple[str, str]]]:
     parts = urlsplit(url)
-    target = parts.netloc + parts.path
+    target = unquote(parts.netloc + parts.path)
     return target, parse_qsl(parts.query, keep_blank_values=True)
 
 

@@ -1,0 +1,178 @@
+"""`tcm record` through the real CLI: a CFD replay as the device, captures, and bad input."""
+import os
+import pty
+import signal
+import subprocess
+import time
+
+import numpy as np
+import pytest
+from nptdms import TdmsFile
+
+from host import layout
+from protocol import codec, constants as C
+from tests.host_helpers import EXAMPLE_CFD, TCM, tcm
+
+CFD_MAX = f"cfd://{EXAMPLE_CFD}?speed=max"
+ALL_GROUPS = {layout.VELOCITY, layout.VELOCITY_STATUS, layout.AIR_TEMPERATURE, layout.THERMOCOUPLES,
+              layout.OPERATIVE_TEMPERATURE, layout.HUMIDITY, layout.PRESSURE, layout.COMFORT,
+              layout.DRAUGHT, layout.TURBULENCE, layout.MEAN_VELOCITY}
+
+
+@pytest.fixture(scope="module")
+def replayed(tmp_path_factory):
+    """The example CFD export recorded once, with a raw capture beside it."""
+    folder = tmp_path_factory.mktemp("record")
+    out, raw = folder / "sim.tdms", folder / "sim.raw"
+    result = tcm("record", "--port", CFD_MAX, "--out", out, "--raw", raw, "--no-live")
+    assert result.returncode == 0, result.stderr
+    return out, raw, result
+
+
+def test_cfd_replay_writes_the_full_layout(replayed):
+    out, _, result = replayed
+    f = TdmsFile.read(out)
+    assert {g.name for g in f.groups()} == ALL_GROUPS
+    assert f.properties["source"] == layout.SOURCE_SIMULATION
+    assert f.properties["end_reason"] == "end of stream"
+    for key, _ in layout.ROOT_PROPERTIES:
+        assert key in f.properties, key
+    for group in f.groups():
+        times = group[layout.TIME][:]
+        assert np.all(np.diff(times) > 0), group.name
+        for channel in group.channels():
+            assert "unit_string" in channel.properties and "wf_increment" in channel.properties
+            assert len(channel) == len(times)
+    assert [c.name for c in f[layout.THERMOCOUPLES].channels()][1:] and len(f[layout.THERMOCOUPLES].channels()) == 33
+    # the example's PMV starts at -3 (cabin below 6 C) and reaches neutral late in the hour (paper: 3060 s)
+    pmv = f[layout.COMFORT]["PMV"][:]
+    t = f[layout.COMFORT][layout.TIME][:]
+    assert pmv[0] == -3.0
+    crossing = t[np.argmax(pmv >= 0)]
+    assert 2700 < crossing < 3500, crossing
+
+
+def test_time_track_matches_time_while_the_rate_is_constant(replayed):
+    f = TdmsFile.read(replayed[0])
+    group = f[layout.THERMOCOUPLES]
+    n_flow = int(np.sum(group[layout.TIME][:] < 10))  # the flow-development phase at its own rate
+    np.testing.assert_allclose(group["Forehead"].time_track()[:n_flow], group[layout.TIME][:n_flow], atol=1e-9)
+
+
+def test_capture_replays_to_the_same_data(replayed, tmp_path):
+    out, raw, _ = replayed
+    again = tmp_path / "again.tdms"
+    result = tcm("record", "--port", f"capture://{raw}", "--out", again, "--no-live")
+    assert result.returncode == 0, result.stderr
+    a, b = TdmsFile.read(out), TdmsFile.read(again)
+    for group in (layout.VELOCITY, layout.THERMOCOUPLES, layout.COMFORT):
+        for channel in a[group].channels():
+            np.testing.assert_array_equal(channel[:], b[group][channel.name][:])
+    assert b.properties["end_reason"] == "end of stream"
+
+
+def test_duration_counts_device_time(tmp_path):
+    out = tmp_path / "short.tdms"
+    result = tcm("record", "--port", CFD_MAX, "--out", out, "--duration", "5", "--no-live")
+    assert result.returncode == 0, result.stderr
+    f = TdmsFile.read(out)
+    assert f.properties["end_reason"] == "duration"
+    assert f[layout.VELOCITY][layout.TIME][:].max() <= 5.0
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--clo", "2.5"], "clo"),
+    (["--met", "0.5"], "met"),
+    (["--port", "/dev/no-such-port"], "/dev/no-such-port"),
+    (["--port", "cfd:///no/such/export"], "no CFD export directory"),
+    (["--out", "/no/such/folder/x.tdms"], "does not exist"),
+])
+def test_bad_input_is_one_line_and_exit_2(tmp_path, args, message):
+    base = {"--port": CFD_MAX, "--out": str(tmp_path / "x.tdms")}
+    extra = dict(zip(args[::2], args[1::2]))
+    base.update(extra)
+    result = tcm("record", *[x for kv in base.items() for x in kv], "--no-live")
+    assert result.returncode == 2
+    assert message in result.stderr and "Traceback" not in result.stderr
+    assert not (tmp_path / "x.tdms").exists()
+
+
+def test_existing_output_is_kept_without_force(tmp_path):
+    out = tmp_path / "keep.tdms"
+    out.write_bytes(b"precious")
+    result = tcm("record", "--port", CFD_MAX, "--out", out, "--no-live")
+    assert result.returncode == 2 and "--force" in result.stderr
+    assert out.read_bytes() == b"precious"
+
+
+def _scripted_peer(frames: bytes):
+    """A pty whose far end answers every read with ``frames``: test equipment for a foreign device."""
+    master, slave = pty.openpty()
+    path = os.ttyname(slave)
+    pid = os.fork()
+    if pid == 0:  # child: wait for the host's request, then answer
+        try:
+            os.close(slave)
+            for _ in range(6):
+                os.read(master, 4096)
+                os.write(master, frames)
+        finally:
+            os._exit(0)
+    return path, pid, slave
+
+
+def test_another_protocol_major_version_is_refused(tmp_path):
+    encoder = codec.FrameEncoder()
+    frame = bytearray(encoder.frame_bytes(C.T_HELLO, ["x", "9", 2, 0, "future", 0, 0]))
+    # rebuild the frame with version byte 0x20: protocol 2.0
+    from cobs import cobs
+    import zlib
+    raw = bytearray(cobs.decode(bytes(frame[:-1])))
+    raw[0] = 0x20
+    raw[-4:] = zlib.crc32(raw[:-4]).to_bytes(4, "little")
+    path, pid, slave = _scripted_peer(cobs.encode(bytes(raw)) + b"\x00")
+    try:
+        result = tcm("record", "--port", path, "--out", tmp_path / "v2.tdms", "--no-live", timeout=30)
+    finally:
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+        os.close(slave)
+    assert result.returncode == 2
+    assert "protocol 2.0" in result.stderr and "Traceback" not in result.stderr
+    assert not (tmp_path / "v2.tdms").exists()
+
+
+def _children(pid):
+    out = subprocess.run(["pgrep", "-P", str(pid)], capture_output=True, text=True).stdout
+    return [int(p) for p in out.split()]
+
+
+def test_an_unplugged_device_ends_cleanly_and_keeps_the_data(tmp_path):
+    out = tmp_path / "unplugged.tdms"
+    process = subprocess.Popen([str(TCM), "record", "--port", f"cfd://{EXAMPLE_CFD}?speed=1", "--out", str(out),
+                                "--no-live"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(4)
+    for child in _children(process.pid):
+        os.kill(child, signal.SIGKILL)  # the virtual manikin vanishes, as when the USB cable is pulled
+    _, stderr = process.communicate(timeout=30)
+    assert process.returncode == 1
+    assert "device lost" in stderr and "Traceback" not in stderr
+    f = TdmsFile.read(out)
+    assert f.properties["end_reason"] == "device lost"
+    assert len(f[layout.VELOCITY][layout.TIME]) >= 20  # at least 2 s of 10 Hz data received
+
+
+def test_sigkill_leaves_a_readable_file(tmp_path):
+    out = tmp_path / "killed.tdms"
+    process = subprocess.Popen([str(TCM), "record", "--port", f"cfd://{EXAMPLE_CFD}?speed=1", "--out", str(out),
+                                "--no-live"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    time.sleep(5)
+    children = _children(process.pid)
+    process.kill()
+    process.wait()
+    for child in children:
+        os.kill(child, signal.SIGKILL)
+    f = TdmsFile.read(out)
+    t = f[layout.VELOCITY][layout.TIME][:]
+    # at most 2 s of the ~4 s streamed may be missing (segments are written every second)
+    assert t.max() >= 1.5, t.max()
