@@ -100,8 +100,9 @@ def shim():
 
 def test_hello_on_start_and_identity(shim):
     """docs/protocol.md: HELLO on boot; HELLO_REQ -> HELLO, one GROUP per group, one CHANNEL per
-    channel, ACK. Channel table: the brief (fast: v then air T per probe, manikin.py order; slow:
-    32 thermocouples, operative, hygrometer) with manikin.py's names, units, locations, sensors."""
+    channel, ACK. Channel table: the firmware's (firmware/acquisition.py, default configuration,
+    no barometer): fast all velocities then all air temperatures in manikin.py probe order; slow
+    32 thermocouples, operative, hygrometer RH and temperature; manikin.py names, units, sensors."""
     first = shim.read_until(is_type(C.T_HELLO))
     assert len(first) == 1 and first[0].fields["protocol_major"] == C.VERSION_MAJOR
     seq = shim.send(C.T_HELLO_REQ)
@@ -117,10 +118,8 @@ def test_hello_on_start_and_identity(shim):
     chans = [m.fields for m in msgs[3:-1]]
     assert [c["index"] for c in chans] == list(range(51))
     fast = [c for c in chans if c["group"] == 0]
-    expect_fast = []
-    for name, loc in manikin.ANEMOMETER_PROBES:
-        expect_fast.append((name, "velocity", "m/s", loc, "anemometer"))
-        expect_fast.append((name, "air_temperature", "C", loc, "anemometer"))
+    expect_fast = [(name, "velocity", "m/s", loc, "anemometer") for name, loc in manikin.ANEMOMETER_PROBES]
+    expect_fast += [(name, "air_temperature", "C", loc, "anemometer") for name, loc in manikin.ANEMOMETER_PROBES]
     assert [(c["name"], c["quantity"], c["unit"], c["location"], c["sensor"]) for c in fast] == expect_fast
     assert [c["slot"] for c in fast] == list(range(16))
     slow = [c for c in chans if c["group"] == 1]
@@ -128,8 +127,8 @@ def test_hello_on_start_and_identity(shim):
     assert all(c["sensor"] == manikin.S_THERMOCOUPLE and c["unit"] == "C" for c in slow[:32])
     assert (slow[32]["name"], slow[32]["quantity"], slow[32]["sensor"]) == (
         manikin.OPERATIVE_PROBE[0], manikin.Q_OPERATIVE_TEMPERATURE, manikin.S_OPERATIVE)
-    assert [(c["quantity"], c["unit"], c["sensor"]) for c in slow[33:]] == [
-        ("relative_humidity", "%", "sht4x"), ("air_temperature", "C", "sht4x")]
+    assert [(c["name"], c["quantity"], c["unit"], c["sensor"]) for c in slow[33:]] == [
+        ("Humidity", "relative_humidity", "%", "sht4x"), ("Humidity sensor", "air_temperature", "C", "sht4x")]
     assert [c["slot"] for c in slow] == list(range(35))
 
 
@@ -155,8 +154,8 @@ def test_full_replay_matches_export(shim):
         vals, st = m.fields["values"], m.fields["status"]
         if isinstance(ev, FastRow):
             assert m.fields["group"] == 0
-            want = [x for pair in zip(ev.velocity, ev.air_temperature) for x in pair]
-            want_st = [C.ST_FROZEN if ev.phase.frozen else C.ST_OK, C.ST_OK] * 8
+            want = list(ev.velocity) + list(ev.air_temperature)
+            want_st = [C.ST_FROZEN if ev.phase.frozen else C.ST_OK] * 8 + [C.ST_OK] * 8
         else:
             assert m.fields["group"] == 1
             want = list(ev.thermocouples) + [ev.operative, ev.humidity, ev.humidity_air_temperature]
@@ -301,6 +300,7 @@ def test_nan_keep_sends_fault(tmp_path):
         s.send(C.T_START)
         got = s.read_until(is_type(C.T_END))
         m = [m for m in got if m.type == C.T_SAMPLES and m.fields["group"] == 0][2]
-        assert m.t_us == 300_000 and math.isnan(m.fields["values"][2]) and m.fields["status"][2] == C.ST_FAULT
+        assert m.t_us == 300_000 and math.isnan(m.fields["values"][1]) and m.fields["status"][1] == C.ST_FAULT
+        assert m.fields["status"][0] == C.ST_OK and m.fields["status"][9] == C.ST_OK
     finally:
         s.close()

@@ -9,10 +9,9 @@ are put into raw mode (and restored at exit).
 Behaviour, as the firmware (docs/protocol.md, "Conversation"):
 
 * on start: one HELLO;
-* HELLO_REQ: HELLO, one GROUP per group, one CHANNEL per channel, ACK. The channels are those of
-  ``protocol/manikin.py``: group 0 (fast) for each anemometer probe a ``velocity`` then an
-  ``air_temperature`` channel; group 1 (slow) the 32 thermocouples, the operative temperature and
-  the hygrometer's ``relative_humidity`` and ``air_temperature``;
+* HELLO_REQ: HELLO, one GROUP per group, one CHANNEL per channel, ACK. The channels are the
+  firmware's with the default layout of ``protocol/manikin.py`` (see ``channel_table``), without
+  the optional barometer;
 * START: ACK, then the export's rows as SAMPLES with device time = simulation time, and STATUS
   once per simulated second. A velocity-freeze phase sends the frozen velocity with channel
   status ``frozen``. STOP: ACK, the stream pauses; START resumes where it stopped (the device
@@ -21,7 +20,7 @@ Behaviour, as the firmware (docs/protocol.md, "Conversation"):
 * at the end of the export: LOG "export ended ...", END, and the shim keeps answering commands
   (START then gets NAK ``bad_state``) until stdin closes;
 * unknown or device-to-host message types: NAK ``unknown_type``; a corrupted frame: NAK
-  ``bad_frame`` with ``cmd_type`` 0.
+  ``bad_frame`` (a known type with a short payload: ``bad_payload``), ``cmd_type`` 0.
 
 Group rates announced in GROUP are those of the first phase's files (the export's time step);
 a velocity-freeze phase arrives at the coarser coupling interval, as the export has it: no values
@@ -53,26 +52,25 @@ POLL_EVERY = 64  # speed=max: look at stdin after this many frames
 
 
 def channel_table():
-    """``[(group, slot, name, quantity, unit, location, sensor)]`` in CHANNEL index order."""
-    rows = []
-    slot = 0
-    for name, loc in manikin.ANEMOMETER_PROBES:
-        for q in (manikin.Q_VELOCITY, manikin.Q_AIR_TEMPERATURE):
-            rows.append((manikin.GROUP_FAST, slot, name, q, manikin.UNITS[q], loc, manikin.S_ANEMOMETER))
-            slot += 1
-    slot = 0
-    for name, loc in manikin.THERMOCOUPLE_SITES:
-        q = manikin.Q_AIR_TEMPERATURE
-        rows.append((manikin.GROUP_SLOW, slot, name, q, manikin.UNITS[q], loc, manikin.S_THERMOCOUPLE))
-        slot += 1
+    """``[(group, slot, name, quantity, unit, location, sensor)]`` in CHANNEL index order.
+
+    The same table as the firmware's (firmware/acquisition.py with the default configuration,
+    barometer absent): fast group all velocities, then all air temperatures, in probe order;
+    slow group the thermocouples, the operative probe, the hygrometer's humidity and its
+    temperature (named ``"<hygrometer> sensor"``).
+    """
+    fast = [(name, manikin.Q_VELOCITY, loc, manikin.S_ANEMOMETER) for name, loc in manikin.ANEMOMETER_PROBES]
+    fast += [(name, manikin.Q_AIR_TEMPERATURE, loc, manikin.S_ANEMOMETER) for name, loc in manikin.ANEMOMETER_PROBES]
+    slow = [(name, manikin.Q_AIR_TEMPERATURE, loc, manikin.S_THERMOCOUPLE) for name, loc in manikin.THERMOCOUPLE_SITES]
     name, loc = manikin.OPERATIVE_PROBE
-    q = manikin.Q_OPERATIVE_TEMPERATURE
-    rows.append((manikin.GROUP_SLOW, slot, name, q, manikin.UNITS[q], loc, manikin.S_OPERATIVE))
-    slot += 1
+    slow.append((name, manikin.Q_OPERATIVE_TEMPERATURE, loc, manikin.S_OPERATIVE))
     name, loc = manikin.HUMIDITY_PROBE
-    for q in (manikin.Q_RELATIVE_HUMIDITY, manikin.Q_AIR_TEMPERATURE):
-        rows.append((manikin.GROUP_SLOW, slot, name, q, manikin.UNITS[q], loc, manikin.S_HYGROMETER))
-        slot += 1
+    slow.append((name, manikin.Q_RELATIVE_HUMIDITY, loc, manikin.S_HYGROMETER))
+    slow.append((name + " sensor", manikin.Q_AIR_TEMPERATURE, loc, manikin.S_HYGROMETER))
+    rows = []
+    for group, descs in ((manikin.GROUP_FAST, fast), (manikin.GROUP_SLOW, slow)):
+        for slot, (name, q, loc, sensor) in enumerate(descs):
+            rows.append((group, slot, name, q, manikin.UNITS[q], loc, sensor))
     return rows
 
 
@@ -122,7 +120,6 @@ class Shim:
         self.next_status_s = 1
         self.frames = 0
         self.samples_frames = 0
-        self._rx_bad = 0
         self._anchor = None  # (sim time s, wall time s) while streaming in real time
         self._stdin_open = True
 
@@ -168,7 +165,8 @@ class Shim:
             self._emit(C.T_CHANNEL, (index, g, slot, name, q, unit, loc, sensor))
 
     def _status(self, t_s):
-        bad = self.dec.crc_errors + self.dec.framing_errors + self.dec.payload_errors
+        d = self.dec
+        bad = d.crc_errors + d.framing_errors + d.version_errors + d.payload_errors
         self.now_us = max(self.now_us, t_s * 1_000_000)
         self._emit(C.T_STATUS, (0, NOMINAL_FREE_HEAP, 0, t_s, bad))
 
@@ -177,11 +175,10 @@ class Shim:
         if type(ev) is FastRow:
             frame = self.fast
             st_v = C.ST_FROZEN if ev.phase.frozen else C.ST_OK
-            i = 0
-            for v, ta in zip(ev.velocity, ev.air_temperature):
-                self._put(frame, i, v, st_v)
-                self._put(frame, i + 1, ta, C.ST_OK)
-                i += 2
+            k = len(ev.velocity)
+            for i in range(k):
+                self._put(frame, i, ev.velocity[i], st_v)
+                self._put(frame, k + i, ev.air_temperature[i], C.ST_OK)
         else:
             frame = self.slow
             i = 0
@@ -262,12 +259,15 @@ class Shim:
         if not data:
             self._stdin_open = False
             return False
-        for msg in self.dec.feed(data):
+        d = self.dec
+        bad_frames = d.crc_errors + d.framing_errors + d.version_errors
+        bad_payloads = d.payload_errors
+        for msg in d.feed(data):
             self.handle(msg)
-        bad = self.dec.crc_errors + self.dec.framing_errors + self.dec.payload_errors
-        while self._rx_bad < bad:
-            self._rx_bad += 1
+        for _ in range(d.crc_errors + d.framing_errors + d.version_errors - bad_frames):
             self._nak(0, 0, C.NAK_BAD_FRAME)
+        for _ in range(d.payload_errors - bad_payloads):
+            self._nak(0, 0, C.NAK_BAD_PAYLOAD)
         return True
 
     # -- streaming ---------------------------------------------------------------------------
