@@ -30,7 +30,7 @@ import numpy as np
 
 from host import layout
 from host.errors import BadInput
-from host.tdms_read import Recording, RecordingError
+from host.tdms_read import Recording
 
 DEFAULT_WINDOW = (0.0, 10.0)
 DEFAULT_THRESHOLD = 0.0
@@ -703,3 +703,17 @@ def _write_all(c: Comparison, outs: OutputSet, plots) -> None:
                      for d in temp_diffs])
     outs.temp_text(MARKDOWN_NAME, markdown(c, PLOT_NAMES))
     outs.temp_text(CSV_NAME, csv_text(c))
+
+
+def run_compare(measurement, simulation, out_dir, window=DEFAULT_WINDOW, threshold: float = DEFAULT_THRESHOLD,
+                force: bool = False):
+    """Read, compare and write the outputs (what ``tcm compare`` does, for the demo and scripts).
+
+    Returns ``(comparison, paths written)``; raises :class:`host.errors.BadInput` subclasses on
+    bad input, before anything is written.
+    """
+    from host.tdms_read import read_recording
+
+    OutputSet(out_dir, output_names(), force=force, error=CompareError).check_only()
+    c = compare_recordings(read_recording(measurement), read_recording(simulation), window, threshold)
+    return c, write_outputs(c, out_dir, force=force)

@@ -32,17 +32,11 @@ def compare(
     import math
 
     from host import compare as cmp
-    from host.tdms_read import read_recording
 
     if not math.isfinite(threshold):
         raise BadInput(f"--threshold {threshold}: must be a finite PMV value")
     win = cmp.parse_window(window)
-    # Refuse existing outputs before the (possibly long) reading.
-    cmp.OutputSet(out, cmp.output_names(), force=force, error=cmp.CompareError).check_only()
-    meas = read_recording(measurement)
-    sim = read_recording(simulation)
-    result = cmp.compare_recordings(meas, sim, win, threshold)
-    written = cmp.write_outputs(result, out, force=force)
+    result, written = cmp.run_compare(measurement, simulation, out, win, threshold, force=force)
     print_comparison(result, written)
 
 
