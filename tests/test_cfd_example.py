@@ -140,15 +140,41 @@ def _pmv_series():
     return out
 
 
-def test_pmv_crosses_zero_near_3060_s():
-    """Paper section 4 / Figure 10: PMV 0 after 3060 s in simulation. Tolerance 60 s (two coupling
-    intervals): the crossing moves by up to ~30 s with the choice of tr formula and velocity
-    weighting made by a comfort engine."""
+def _crossings(ts, pmv):
+    return [t0 + (t1 - t0) * (-p0) / (p1 - p0)
+            for t0, t1, p0, p1 in zip(ts, ts[1:], pmv, pmv[1:]) if p0 < 0 <= p1]
+
+
+def test_pmv_crosses_zero_near_3060_s_independent_reference():
+    """Paper section 4 / Figure 10: PMV 0 after 3060 s in simulation. Plain ISO 7730 PMV of the
+    thermocouple mean, ISO 7726 tr, mean frozen velocity: tolerance 90 s (three coupling
+    intervals), because the example is tuned to the project's engine, whose whole-body weighting
+    and probe-based tr (paper eqs. 7-8) put the crossing about 60 s later than this reference."""
     series = _pmv_series()
-    crossings = [t0 + (t1 - t0) * (-p0) / (p1 - p0)
-                 for (t0, _, _, p0), (t1, _, _, p1) in zip(series, series[1:]) if p0 < 0 <= p1]
+    crossings = _crossings([s[0] for s in series], [s[3] for s in series])
     assert len(crossings) == 1
-    assert crossings[0] == pytest.approx(3060.0, abs=60.0)
+    assert crossings[0] == pytest.approx(3060.0, abs=90.0)
+
+
+def test_pmv_crosses_zero_at_3060_s_with_the_comfort_engine():
+    """The same with the project's engine (comfort.evaluate, clo 1.0, met 1.1), which `tcm replay`
+    uses: tolerance 30 s (one coupling interval; the generator was tuned to 3060 s with it)."""
+    np = pytest.importorskip("numpy")
+    evaluate = pytest.importorskip("comfort.evaluate").evaluate
+    fast, slow = _series()
+    b = evaluate(np.array([e.t for e in fast]), np.array([e.velocity for e in fast]),
+                 np.array([e.air_temperature for e in fast]), np.array([e.t for e in slow]),
+                 np.array([e.operative for e in slow]), np.array([e.humidity for e in slow]),
+                 np.array([e.thermocouples for e in slow]),
+                 probe_names=[n for n, _ in manikin.ANEMOMETER_PROBES],
+                 probe_locations=[loc for _, loc in manikin.ANEMOMETER_PROBES],
+                 tc_locations=[loc for _, loc in manikin.THERMOCOUPLE_SITES], clo=CLO, met=MET,
+                 frozen=np.array([[e.phase.frozen] * 8 for e in fast]))
+    crossings = _crossings([e.t for e in slow], list(b.pmv_model))
+    assert len(crossings) == 1
+    assert crossings[0] == pytest.approx(3060.0, abs=30.0)
+    cold = [p for p, e in zip(b.pmv, slow) if max(e.thermocouples) < 6.0 and e.operative < 6.0]
+    assert cold and all(p == -3.0 for p in cold)  # the clipped scale of Figure 10
 
 
 def test_pmv_minus_three_while_cold():

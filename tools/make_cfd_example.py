@@ -54,11 +54,12 @@ COUPLING_S = 30.0
 FREEZE_AVERAGE_S = 1.0  # the frozen field is the mean of the last second of flow development
 RH_MEAN = 50.4
 MEASURED_TA_3600_C = 25.0  # assumed measured mean air temperature at 3600 s
-# Mean air temperature ta(t) = T0 + (T_INF - T0) * (1 - exp(-t / TAU_S)). TAU_S and T_INF were
-# tuned (ISO 7730 Annex D PMV, checked against pythermalcomfort 4.8.1 pmv_ppd_iso; tr from the
-# operative temperature by ISO 7726 with A = 0.6; vr = mean frozen velocity) so that
-# ta(3600) = 25.9 C and PMV crosses 0 at 3060 s; see tests/test_cfd_example.py.
-TAU_S = 5900.0
+# Mean air temperature ta(t) = T0 + (T_INF - T0) * (1 - exp(-t / TAU_S)). T_INF gives
+# ta(3600) = 25.9 C; TAU_S was tuned so that the project's comfort engine
+# (comfort.evaluate.evaluate, clo 1.0, met 1.1, whole-body weighting, tr from the probe's eqs. 7-8)
+# puts PMV 0 at 3060 s. A plain ISO 7730 Annex D PMV of the thermocouple mean with ISO 7726 tr
+# (A = 0.6) puts it about 60 s earlier; see tests/test_cfd_example.py.
+TAU_S = 4330.0
 T_INF_C = T0_C + (25.9 - T0_C) / (1.0 - math.exp(-FREEZE_END_S / TAU_S))
 # The operative temperature trails the air: to = ta - OP_LAG0 - OP_LAG * (1 - exp(-t / OP_TAU)).
 OP_LAG0 = 0.1  # paper: operative 5.4 C vs air 5.5 C during flow development
@@ -395,11 +396,11 @@ Format: `docs/cfd-export.md`. Contents:
 | 1 | flow_development | 0-10 s | 0.1 s (temperatures, humidity: 1 s) | velocity mean and sigma per probe = Table 2, simulation columns |
 | 2 | velocity_freeze | 10-3600 s | 30 s (coupling interval) | velocities frozen at the mean of the last second of phase 1; temperatures rise from 5.5 C |
 
-Design targets (checked by `tests/test_cfd_example.py`): PMV (clo 1.0, met 1.1) below -3 while the
-temperatures are below 6 C and crossing 0 near 3060 s (paper: 3060 s in the simulation, 2984 s
-in the experiment); mean air temperature at 3600 s 25.9 C, 0.9 K above an assumed measured 25.0 C
-(the paper gives only the difference); relative humidity about 50 %; operative temperature
-0.1 K below the air at the start (paper: 5.4 C operative).
+Design targets (checked by `tests/test_cfd_example.py`): PMV (clo 1.0, met 1.1, as the project's
+`comfort` engine computes it) at -3 while the temperatures are below 6 C, crossing 0 near 3060 s
+(paper: 3060 s in the simulation, 2984 s in the experiment); mean air temperature at 3600 s
+25.9 C, 0.9 K above an assumed measured 25.0 C (the paper gives only the difference); relative
+humidity about 50 %; operative temperature 0.1 K below the air at the start (paper: 5.4 C operative).
 
 Also here: `manikin-sensors.bdf`, a synthetic Nastran model of the sensor nodes (GRID cards in
 small, large and free field format, docs/probes.md), and `probes.csv`, the probe table that
