@@ -8,7 +8,9 @@ import sys
 
 import typer
 
+from host.commands import compare as compare_cmd
 from host.commands import devices, replay as replay_cmd
+from host.commands import report as report_cmd
 from host.commands import inspect as inspect_cmd
 from host.commands import record as record_cmd
 from host.errors import BadInput, RunFailed
@@ -25,6 +27,8 @@ def _options(debug: bool = typer.Option(False, "--debug", help="Show tracebacks 
 
 app.command("record")(record_cmd.record)
 app.command("replay")(replay_cmd.replay)
+app.command("compare")(compare_cmd.compare)
+app.command("report")(report_cmd.report)
 app.command("inspect")(inspect_cmd.inspect)
 app.command("ports")(devices.ports)
 app.command("virtual")(devices.virtual)

@@ -16,10 +16,13 @@ import numpy as np
 from cobs import cobs
 
 from protocol import codec, messages
-from protocol.constants import CRC_LEN, HEADER_LEN, MAX_FRAME, T_HELLO, T_SAMPLES, VERSION_MAJOR
+from protocol.constants import (
+    CRC_LEN, HEADER_LEN, MAX_FRAME, T_END, T_GROUP, T_HELLO, T_SAMPLES, VERSION_MAJOR,
+)
 
 _SAMPLES_FIXED = 2  # group, count
 _SAMPLES_OVERHEAD = HEADER_LEN + _SAMPLES_FIXED + CRC_LEN
+_ORDER_MATTERS = (T_HELLO, T_GROUP, T_END)  # batches are cut before these
 _MAX_SEQ_GAP = 0x8000
 # CRC-32 of a message followed by its own little-endian CRC-32 is this constant for every message.
 _CRC32_RESIDUE = 0x2144DF1C  # a larger forward gap of the u16 sequence is a jump backwards
@@ -83,9 +86,12 @@ class FrameReader:
 
     # -- public -----------------------------------------------------------------------------
     def feed(self, data: bytes) -> list:
-        """Consume ``data``; return events in stream order: ``codec.Message`` or ``SampleBatch``.
+        """Consume ``data``; return events: ``codec.Message`` or ``SampleBatch``.
 
-        SAMPLES frames between two other messages are gathered into one batch per group.
+        SAMPLES frames are gathered into one batch per group between two messages that change
+        how samples are read (HELLO: a restart, GROUP: a new rate, END); those keep their place
+        in the stream, other messages (STATUS, LOG, ACK, ...) may come before the batch of the
+        samples that preceded them.
         """
         self.counts.bytes += len(data)
         if self._pure is not None:
@@ -192,7 +198,7 @@ class FrameReader:
             if item.fields is None:
                 counts.unknown_types += 1
             self.by_type[messages.type_name(msg_type)] += 1
-            if pending:
+            if pending and msg_type in _ORDER_MATTERS:
                 events.extend(self._batches(pending))
                 pending = {}
             events.append(item)
