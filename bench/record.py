@@ -4,7 +4,6 @@ For 1 hour and 10 hours of manikin data: frames per second and the peak RSS of t
 The pipeline streams, so the peak RSS of the two should be about the same.
 """
 import os
-import resource
 import subprocess
 import sys
 import tempfile

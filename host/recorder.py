@@ -7,7 +7,6 @@ finite source, the end of a capture, Ctrl-C, or a vanished device (then RunFaile
 """
 from __future__ import annotations
 
-import dataclasses
 import time
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
@@ -19,13 +18,13 @@ import comfort
 from host import layout
 from host.assembler import Assembler, Rows
 from host.channel_map import ChannelMap
+from host.comfort_groups import comfort_channels, write_block
 from host.errors import RunFailed
 from host.framereader import SampleBatch
 from host.ports import DeviceLost
 from host.session import Session
 from host.tdms_sink import TdmsSink
 from host.version import SOFTWARE_VERSION
-from protocol import codec
 from protocol import constants as C
 
 DEFAULT_PRESSURE_PA = 101325.0
@@ -104,9 +103,7 @@ class Recorder:
         channels = {g: [(n, u, "uint8" if g == layout.VELOCITY_STATUS else "float64", props)
                         for n, u, props in chs]
                     for g, chs in self.map.sensor_channels().items()}
-        channels[layout.COMFORT] = [(n, u, d) for n, _, u, d in layout.COMFORT_CHANNELS]
-        for group, _, unit in layout.PROBE_COMFORT_GROUPS:
-            channels[group] = [(n, unit, "float64") for n in self.map.probe_names]
+        channels.update(comfort_channels(self.map.probe_names))
         rate_fast, rate_slow = info.groups[fast].rate_hz, info.groups[slow].rate_hz
         rates = {g: (rate_fast if g in (layout.VELOCITY, layout.VELOCITY_STATUS, layout.AIR_TEMPERATURE)
                      else rate_slow) for g in channels}
@@ -268,14 +265,7 @@ class Recorder:
         block = self._evaluator.pop(final=final)
         if block is None or len(block) == 0:
             return
-        if self.settings.duration_s is not None:
-            keep = block.t_s <= self.settings.duration_s + 1e-9
-            if not keep.all():
-                block = _select(block, keep)
-        self._sink.add(layout.COMFORT, block.t_s,
-                       [getattr(block, attr) for _, attr, _, _ in layout.COMFORT_CHANNELS])
-        for group, attr, _ in layout.PROBE_COMFORT_GROUPS:
-            self._sink.add(group, block.t_s, list(getattr(block, attr).T))
+        write_block(self._sink, block, up_to_s=self.settings.duration_s)
         self.live.pmv, self.live.ppd = float(block.pmv[-1]), float(block.ppd[-1])
         self.live.dr_pct = block.dr_pct[-1]
 
@@ -301,12 +291,3 @@ class Recorder:
             "device_time_origin_us": self.assembler.first_origin_us or 0,
             "ambient_pressure_pa": self._pressure_pa if self._pressure_pa is not None else DEFAULT_PRESSURE_PA,
         })
-
-
-def _select(block, keep):
-    """The rows ``keep`` of a ComfortBlock."""
-    values = {}
-    for f in dataclasses.fields(block):
-        value = getattr(block, f.name)
-        values[f.name] = value[keep] if isinstance(value, np.ndarray) else value
-    return type(block)(**values)

@@ -30,6 +30,7 @@ class Group:
     time: np.ndarray  # float64, s, on the device clock from the recording's time origin
     channels: dict[str, np.ndarray] = field(default_factory=dict)  # float64, file order
     units: dict[str, str] = field(default_factory=dict)
+    properties: dict[str, dict] = field(default_factory=dict)  # per channel, as written
 
     @property
     def names(self) -> list[str]:
@@ -156,6 +157,7 @@ def read_recording(path) -> Recording:
                 raise RecordingError(f"{path}: {tg.name}/{name} has {data.size} samples, its Time channel {time.size}")
             g.channels[name] = data
             g.units[name] = str(ch.properties.get("unit_string", ""))
+            g.properties[name] = dict(ch.properties)
         groups[tg.name] = g
     if not groups:
         raise RecordingError(f"{path}: TDMS file without groups: not a recording of the TDMS layout")
