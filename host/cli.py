@@ -10,6 +10,7 @@ import typer
 
 from host.commands import compare as compare_cmd
 from host.commands import devices, replay as replay_cmd
+from host.commands import evaluate as evaluate_cmd
 from host.commands import report as report_cmd
 from host.commands import inspect as inspect_cmd
 from host.commands import record as record_cmd
@@ -27,6 +28,7 @@ def _options(debug: bool = typer.Option(False, "--debug", help="Show tracebacks 
 
 app.command("record")(record_cmd.record)
 app.command("replay")(replay_cmd.replay)
+app.command("evaluate")(evaluate_cmd.evaluate)
 app.command("compare")(compare_cmd.compare)
 app.command("report")(report_cmd.report)
 app.command("inspect")(inspect_cmd.inspect)

@@ -1,0 +1,37 @@
+"""`tcm evaluate IN.tdms --out OUT.tdms`: recompute the comfort groups of a recording."""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from host import options as O
+from host.errors import BadInput
+
+
+def evaluate(
+    source: Annotated[Path, typer.Argument(help="A recording of the TDMS layout (measurement or simulation).")],
+    out: O.Out,
+    clo: O.Clo = O.DEFAULT_CLO,
+    met: O.Met = O.DEFAULT_MET,
+    wme: O.Wme = 0.0,
+    pressure: Annotated[float | None, typer.Option(min=50000.0, max=120000.0,
+                        help="Ambient pressure, Pa [default: the file's ambient_pressure_pa].")] = None,
+    tu_window: O.TuWindow = O.DEFAULT_TU_WINDOW_S,
+    force: O.Force = False,
+) -> None:
+    """Compute the comfort groups of an existing recording again, with the same layout."""
+    from host.reevaluate import reevaluate
+
+    if out.resolve() == source.resolve():
+        raise BadInput("--out must not be the input file")
+    O.check_output(out, force)
+    partial = out.with_name(out.name + ".partial")
+    try:
+        reevaluate(source, partial, clo=clo, met=met, wme=wme, pressure_pa=pressure, tu_window_s=tu_window)
+    except BaseException:
+        partial.unlink(missing_ok=True)
+        raise
+    partial.replace(out)
+    typer.echo(f"{out}: comfort groups computed with clo={clo} met={met} wme={wme}")

@@ -1,0 +1,88 @@
+"""`tcm evaluate`: the comfort groups of an existing recording computed again with other inputs.
+
+The sensor groups are copied unchanged (with their channel properties); the comfort groups come
+from ``comfort.evaluate`` on the whole file, the batch form of the recorder's streaming evaluator,
+so a file evaluated again with the same inputs has the same comfort values.
+"""
+from __future__ import annotations
+
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+
+import comfort
+from host import layout
+from host.comfort_groups import comfort_channels, write_block
+from host.errors import BadInput
+from host.tdms_read import read_recording
+from host.tdms_sink import TdmsSink
+from host.version import SOFTWARE_VERSION
+from protocol import constants as C
+
+SENSOR_GROUPS = (layout.VELOCITY, layout.VELOCITY_STATUS, layout.AIR_TEMPERATURE, layout.THERMOCOUPLES,
+                 layout.OPERATIVE_TEMPERATURE, layout.HUMIDITY, layout.PRESSURE)
+FAST_GROUPS = (layout.VELOCITY, layout.VELOCITY_STATUS, layout.AIR_TEMPERATURE)
+_SINK_PROPERTIES = ("unit_string", "wf_start_time", "wf_increment", "wf_start_offset", "wf_samples")
+
+
+def _locations(recording, group: str) -> list:
+    g = recording[group]
+    missing = [n for n in g.names if "location" not in g.properties.get(n, {})]
+    if missing:
+        raise BadInput(f"{recording.path}: {group}/{missing[0]} has no 'location' property")
+    return [str(g.properties[n]["location"]) for n in g.names]
+
+
+def reevaluate(source: Path, out: Path, *, clo: float, met: float, wme: float, pressure_pa: float | None,
+               tu_window_s: float) -> dict:
+    """Write ``out``: ``source``'s sensor groups and new comfort groups; return the root properties."""
+    recording = read_recording(source)
+    recording.require(*SENSOR_GROUPS)
+    vel, air, status = recording[layout.VELOCITY], recording[layout.AIR_TEMPERATURE], recording[layout.VELOCITY_STATUS]
+    probes = vel.names
+    if air.names != probes or status.names != probes:
+        raise BadInput(f"{source}: {layout.VELOCITY}, {layout.AIR_TEMPERATURE} and {layout.VELOCITY_STATUS} "
+                       "name different probes")
+    tcs = recording[layout.THERMOCOUPLES]
+    op = recording[layout.OPERATIVE_TEMPERATURE]
+    humidity = recording[layout.HUMIDITY]
+    if layout.RELATIVE_HUMIDITY_CHANNEL not in humidity or len(op.names) != 1:
+        raise BadInput(f"{source}: no {layout.HUMIDITY}/{layout.RELATIVE_HUMIDITY_CHANNEL} or operative channel")
+    if pressure_pa is None:
+        pressure_pa = float(recording.prop("ambient_pressure_pa", 101325.0))
+    block = comfort.evaluate(
+        vel.time, vel.matrix().T, air.matrix().T, op.time, op[op.names[0]],
+        humidity[layout.RELATIVE_HUMIDITY_CHANNEL], tcs.matrix().T,
+        probe_names=probes, probe_locations=_locations(recording, layout.VELOCITY),
+        tc_locations=_locations(recording, layout.THERMOCOUPLES), clo=clo, met=met, wme=wme,
+        pressure_pa=pressure_pa, tu_window_s=tu_window_s, frozen=status.matrix().T == C.ST_FROZEN)
+
+    rate_fast = float(recording.prop("rate_fast_hz", 10.0))
+    rate_slow = float(recording.prop("rate_slow_hz", 1.0))
+    channels, rates = {}, {}
+    for group in SENSOR_GROUPS:
+        g = recording[group]
+        dtype = "uint8" if group == layout.VELOCITY_STATUS else "float64"
+        channels[group] = [(n, g.unit(n), dtype, {k: v for k, v in g.properties[n].items() if k not in _SINK_PROPERTIES})
+                           for n in g.names]
+        rates[group] = rate_fast if group in FAST_GROUPS else rate_slow
+    for group, chs in comfort_channels(probes).items():
+        channels[group], rates[group] = chs, rate_slow
+    root = {k: (v.item() if isinstance(v, np.generic) and not isinstance(v, np.datetime64) else v)
+            for k, v in recording.properties.items()}
+    start = root.get("start_time")
+    root.update(
+        start_time=start.astype(datetime).replace(tzinfo=timezone.utc) if isinstance(start, np.datetime64)
+        else datetime.now(timezone.utc),
+        clothing_clo=clo, metabolic_rate_met=met, external_work_met=wme, ambient_pressure_pa=pressure_pa,
+        tu_window_s=tu_window_s, evaluated_from=str(source), software_version=SOFTWARE_VERSION)
+    sink = TdmsSink(out, root, channels, rates)
+    try:
+        for group in SENSOR_GROUPS:
+            g = recording[group]
+            sink.add(group, g.time, [g[n] for n in g.names])
+        write_block(sink, block)
+    finally:
+        sink.close()
+    return root
