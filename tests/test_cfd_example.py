@@ -158,7 +158,7 @@ def test_pmv_crosses_zero_near_3060_s_independent_reference():
 
 def test_pmv_crosses_zero_at_3060_s_with_the_comfort_engine():
     """The same with the project's engine (comfort.evaluate, clo 1.0, met 1.1), which `tcm replay`
-    uses: tolerance 30 s (one coupling interval; the generator was tuned to 3060 s with it)."""
+    uses: tolerance 30 s (1.5 coupling intervals; the generator was tuned to 3060 s with it)."""
     np = pytest.importorskip("numpy")
     evaluate = pytest.importorskip("comfort.evaluate").evaluate
     fast, slow = _series()

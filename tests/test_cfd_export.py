@@ -62,11 +62,11 @@ def error_of(d, nan="error"):
 
 def test_example_reads_with_expected_shape():
     """Source: tools/make_cfd_example.py parameters (100 fast rows at 0.1 s, 10 slow at 1 s,
-    then 120 rows at 30 s; 26 ellipsoid nodes). Exact counts; dt to 1e-9 s."""
+    then 180 rows at 20 s; 26 ellipsoid nodes). Exact counts; dt to 1e-9 s."""
     s = CfdExport(EXAMPLE).validate()
     p1, p2 = s.phases
-    assert (p1.fast_rows, p1.slow_rows, p2.fast_rows, p2.slow_rows) == (100, 10, 120, 120)
-    assert p1.fast_dt == pytest.approx(0.1, abs=1e-9) and p2.slow_dt == pytest.approx(30.0, abs=1e-9)
+    assert (p1.fast_rows, p1.slow_rows, p2.fast_rows, p2.slow_rows) == (100, 10, 180, 180)
+    assert p1.fast_dt == pytest.approx(0.1, abs=1e-9) and p2.slow_dt == pytest.approx(20.0, abs=1e-9)
     assert p1.n_nodes == 26 and s.t_end == 3600.0
     assert s.manifest.meta["synthetic"].startswith("yes")
     assert [p.kind for p in s.manifest.phases] == [fmt.KIND_FLOW, fmt.KIND_FREEZE]
@@ -120,7 +120,7 @@ def test_phases_and_frozen_velocities_constant():
     """Source: docs/cfd-export.md: velocity-freeze rows hold one constant velocity (exactly)."""
     ex = CfdExport(EXAMPLE)
     frozen = [e.velocity for e in ex.events() if isinstance(e, FastRow) and e.phase.frozen]
-    assert len(frozen) == 120 and all(v == frozen[0] for v in frozen)
+    assert len(frozen) == 180 and all(v == frozen[0] for v in frozen)
 
 
 def test_more_than_one_cycle(export):
@@ -142,7 +142,7 @@ def test_more_than_one_cycle(export):
         fh.write("3,flow_development,3600,3610,03_flow\n4,velocity_freeze,3610,7200,04_freeze\n")
     s = CfdExport(export).validate()
     assert [p.phase.kind for p in s.phases] == [fmt.KIND_FLOW, fmt.KIND_FREEZE] * 2
-    assert s.t_end == 7200.0 and s.fast_rows == 440
+    assert s.t_end == 7200.0 and s.fast_rows == 560
 
 
 # --- bad input: file and line ----------------------------------------------------------------
@@ -159,7 +159,7 @@ def test_time_not_increasing_names_file_and_line(export):
 def test_time_disagreeing_between_slow_files(export):
     f = export / P2 / fmt.FILE_HUMIDITY
     n = header_line(f) + 3
-    set_cell(f, n, 0, "125.000")  # rows are at 30 s steps: 120 -> 125
+    set_cell(f, n, 0, "85.000")  # rows are at 20 s steps: 80 -> 85
     e = error_of(export)
     assert (Path(e.path), e.line) == (f, n) and "share one time column" in e.message
 
@@ -218,11 +218,11 @@ def test_nan_skip_and_keep(export):
     warnings = []
     ex = CfdExport(export, nan="skip", warn=warnings.append)
     s = ex.validate()
-    assert s.phases[1].slow_rows == 119 and s.skipped == 1
+    assert s.phases[1].slow_rows == 179 and s.skipped == 1
     assert warnings == ["%s:%d: row with NaN skipped" % (f, n)]
     ex = CfdExport(export, nan="keep")
     rows = list(ex.slow_rows(ex.manifest.phases[1]))
-    assert len(rows) == 120 and all(math.isfinite(r.operative) for r in rows)  # mean of the other nodes
+    assert len(rows) == 180 and all(math.isfinite(r.operative) for r in rows)  # mean of the other nodes
 
 
 def test_nan_time_is_always_an_error(export):
@@ -288,7 +288,7 @@ def test_comment_lines_anywhere(export):
     f = export / P2 / fmt.FILE_ANEMOMETERS
     n = header_line(f) + 4
     edit_line(f, n, lambda t: "# a comment in the middle\n\n" + t)
-    assert CfdExport(export).validate().phases[1].fast_rows == 120
+    assert CfdExport(export).validate().phases[1].fast_rows == 180
 
 
 def test_streaming_does_not_hold_rows(tmp_path):

@@ -143,12 +143,19 @@ def test_full_replay_matches_export(shim):
     assert [m.name for m in msgs[-2:]] == ["LOG", "END"] and "export ended" in msgs[-2].fields["text"]
     times = [m.t_us for m in msgs]
     assert times == sorted(times)
+    # host/assembler.py: a new rate is announced by GROUP before the group's first sample of the
+    # velocity-freeze phase (20 s coupling interval = 50 mHz), one per group.
+    groups = [(i, m) for i, m in enumerate(msgs) if m.type == C.T_GROUP]
+    assert [(m.fields["group"], m.fields["rate_mhz"]) for _, m in groups] == [(0, 50), (1, 50)]
+    for i, m in groups:
+        nxt = next(x for x in msgs[i + 1:] if x.type == C.T_SAMPLES and x.fields["group"] == m.fields["group"])
+        assert nxt.t_us == 20_000_000 and m.t_us <= nxt.t_us
     statuses = [m for m in msgs if m.type == C.T_STATUS]
     assert [m.fields["uptime_s"] for m in statuses] == list(range(1, 3601))
     assert all(m.t_us == m.fields["uptime_s"] * 1_000_000 for m in statuses)
     samples = [m for m in msgs if m.type == C.T_SAMPLES]
     events = list(CfdExport(EXAMPLE).events())
-    assert len(samples) == len(events) == 350
+    assert len(samples) == len(events) == 470
     for m, ev in zip(samples, events):
         assert m.t_us == round(ev.t * 1e6)
         vals, st = m.fields["values"], m.fields["status"]
@@ -185,8 +192,20 @@ def test_stop_pauses_and_start_resumes(shim):
     shim.send(C.T_START)
     got += quiet + shim.read_until(is_type(C.T_END), timeout=60)
     samples = [m.t_us for m in got if m.type == C.T_SAMPLES]
-    assert len(samples) == 350 and len(set(zip(samples, [m.fields["group"] for m in got
-                                                        if m.type == C.T_SAMPLES]))) == 350
+    assert len(samples) == 470 and len(set(zip(samples, [m.fields["group"] for m in got
+                                                        if m.type == C.T_SAMPLES]))) == 470
+
+
+def test_identity_mid_stream_reports_current_rates(shim):
+    """After the phase change the identity's GROUPs carry the velocity-freeze rates (50 mHz)."""
+    shim.read_until(is_type(C.T_HELLO))
+    shim.send(C.T_START)
+    shim.read_until(lambda m: m.type == C.T_SAMPLES and m.t_us >= 40_000_000)
+    shim.send(C.T_STOP)
+    shim.read_until(lambda m: m.type == C.T_ACK and m.fields["cmd_type"] == C.T_STOP)
+    shim.send(C.T_HELLO_REQ)
+    got = shim.read_until(lambda m: m.type == C.T_ACK and m.fields["cmd_type"] == C.T_HELLO_REQ)
+    assert [m.fields["rate_mhz"] for m in got if m.type == C.T_GROUP][-2:] == [50, 50]
 
 
 def test_set_rate_ping_unknown_and_bad_frames(shim):
@@ -277,7 +296,7 @@ def test_on_a_pty_like_the_firmware():
         s.read_until(is_type(C.T_ACK))
         s.send(C.T_START)
         got = s.read_until(is_type(C.T_END), timeout=60)
-        assert sum(1 for m in got if m.type == C.T_SAMPLES) == 350
+        assert sum(1 for m in got if m.type == C.T_SAMPLES) == 470
         assert s.dec.crc_errors == 0 and s.dec.framing_errors == 0
     finally:
         os.close(slave)

@@ -463,6 +463,13 @@ class CfdExport:
             operative = math.fsum(nodes) / len(nodes) if nodes else math.nan
             yield SlowRow(a[1], phase, tuple(a[2]), operative, b[2][0], b[2][1], a[0], len(c[2]))
 
+    def time_steps(self, phase: Phase) -> tuple:
+        """``(fast_dt, slow_dt)`` of a phase in s from its first two rows (NaN with fewer rows)."""
+        fast = [r.t for _, r in zip(range(2), self.fast_rows(phase))]
+        slow = [r.t for _, r in zip(range(2), self.slow_rows(phase))]
+        return (fast[1] - fast[0] if len(fast) == 2 else math.nan,
+                slow[1] - slow[0] if len(slow) == 2 else math.nan)
+
     # -- whole export ----------------------------------------------------------------------
     def events(self) -> Iterator:
         """All FastRow and SlowRow records in time order (fast first at equal times).

@@ -22,9 +22,12 @@ Behaviour, as the firmware (docs/protocol.md, "Conversation"):
 * unknown or device-to-host message types: NAK ``unknown_type``; a corrupted frame: NAK
   ``bad_frame`` (a known type with a short payload: ``bad_payload``), ``cmd_type`` 0.
 
-Group rates announced in GROUP are those of the first phase's files (the export's time step);
-a velocity-freeze phase arrives at the coarser coupling interval, as the export has it: no values
-are invented between solver outputs.
+Group rates follow the export's time steps: GROUP in the identity carries the current phase's
+rates, and when a phase with another time step begins (a velocity-freeze phase at the coupling
+interval), the shim sends a new GROUP for that group before its first sample, so the host starts
+a new time grid there. No values are invented between solver outputs. Rates are whole
+milli-hertz on the wire, so a step must be 1000/N s (0.1 s, 1 s, 20 s, 40 s ... but not 30 s or
+60 s) to be exact; other steps are announced rounded and a LOG warning says so.
 
 ``--speed max`` (default) sends as fast as the host reads (writes block); ``--speed N`` runs N
 times real time (``1`` = real time). The export is validated in one streaming pass before the
@@ -100,9 +103,12 @@ class Shim:
     """The virtual manikin. ``rates_mhz`` are announced in GROUP; ``events`` is an iterator of
     FastRow/SlowRow records in time order."""
 
-    def __init__(self, events, rates_mhz, in_fd=0, out_fd=1, speed=None, log=None, case=""):
+    def __init__(self, events, rates_mhz, in_fd=0, out_fd=1, speed=None, log=None, case="",
+                 phase_rates=None):
         self.events = events
         self.rates_mhz = list(rates_mhz)
+        self.phase_rates = phase_rates or {}  # phase index -> (fast mHz, slow mHz), 0 = unknown
+        self._group_phase = [None, None]
         self.in_fd = in_fd
         self.out_fd = out_fd
         self.speed = speed
@@ -170,8 +176,21 @@ class Shim:
         self.now_us = max(self.now_us, t_s * 1_000_000)
         self._emit(C.T_STATUS, (0, NOMINAL_FREE_HEAP, 0, t_s, bad))
 
+    def _announce_phase(self, group, phase):
+        """A new phase for this group: send GROUP if its rate differs from the announced one."""
+        self._group_phase[group] = phase.index
+        rate = self.phase_rates.get(phase.index, (0, 0))[group]
+        if rate and rate != self.rates_mhz[group]:
+            self.rates_mhz[group] = rate
+            n = sum(1 for c in CHANNELS if c[0] == group)
+            self._emit(C.T_GROUP, (group, manikin.GROUP_NAMES[group], rate, n))
+
     def _samples(self, ev):
         t_us = int(round(ev.t * 1e6))
+        group = manikin.GROUP_FAST if type(ev) is FastRow else manikin.GROUP_SLOW
+        if self._group_phase[group] != ev.phase.index:
+            self.now_us = max(self.now_us, t_us)
+            self._announce_phase(group, ev.phase)
         if type(ev) is FastRow:
             frame = self.fast
             st_v = C.ST_FROZEN if ev.phase.frozen else C.ST_OK
@@ -389,29 +408,30 @@ def main(argv=None) -> int:
 
     try:
         export = CfdExport(args.directory, nan=args.nan, warn=warn)
-        fast_dt = slow_dt = math.nan
         if not args.no_check:
             summary = export.validate()
-            first = summary.phases[0]
-            fast_dt, slow_dt = first.fast_dt, first.slow_dt
             log("%s: %d phases, %d fast + %d slow rows, %.3f s" % (
                 args.directory, len(summary.phases), summary.fast_rows, summary.slow_rows, summary.t_end))
-            export = CfdExport(args.directory, nan=args.nan, warn=lambda text: None)
+        probe = CfdExport(args.directory, nan=args.nan, warn=lambda text: None)
+        phase_rates = {}
+        for phase in probe.manifest.phases:
+            steps = probe.time_steps(phase)
+            phase_rates[phase.index] = tuple(rate_mhz(dt) for dt in steps)
+            for g, dt in enumerate(steps):
+                mhz = phase_rates[phase.index][g]
+                if mhz and abs(1000.0 / mhz - dt) > 1e-6 * dt:
+                    log("warning: phase %d %s step %g s is not a whole number of mHz; announced as %d mHz"
+                        % (phase.index, manikin.GROUP_NAMES[g], dt, mhz))
+        export = CfdExport(args.directory, nan=args.nan, warn=warn if args.no_check else (lambda text: None))
         events = export.events()
-        if math.isnan(fast_dt) or math.isnan(slow_dt):
-            # Time steps from the first rows; the events are re-created so that nothing is lost.
-            probe = CfdExport(args.directory, nan=args.nan, warn=lambda text: None)
-            phase = probe.manifest.phases[0]
-            f = [r.t for _, r in zip(range(2), probe.fast_rows(phase))]
-            s = [r.t for _, r in zip(range(2), probe.slow_rows(phase))]
-            fast_dt = f[1] - f[0] if len(f) == 2 else 0.1
-            slow_dt = s[1] - s[0] if len(s) == 2 else 1.0
     except ExportError as exc:
         log("error: %s" % exc)
         return 2
-    rates = (rate_mhz(fast_dt) or manikin.DEFAULT_RATE_MHZ[0], rate_mhz(slow_dt) or manikin.DEFAULT_RATE_MHZ[1])
+    first = phase_rates[1]
+    rates = (first[0] or manikin.DEFAULT_RATE_MHZ[0], first[1] or manikin.DEFAULT_RATE_MHZ[1])
     restore = _set_raw([0, 1])
-    shim = Shim(events, rates, speed=args.speed, log=log, case=export.manifest.meta.get("case", ""))
+    shim = Shim(events, rates, speed=args.speed, log=log, case=export.manifest.meta.get("case", ""),
+                phase_rates=phase_rates)
     try:
         shim.run()
     except ExportError as exc:  # only with --no-check: a bad row met while streaming

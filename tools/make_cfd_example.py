@@ -9,7 +9,7 @@ Figure 10); no solver produced them:
 * phase 1, flow development, 0-10 s at 0.1 s: velocity magnitudes per anemometer probe whose
   mean and standard deviation (population, ddof=0) equal the simulation columns of Table 2;
   the fluid starts at 5.5 C (paper: "initialized with ... a temperature of 5.5 °C").
-* phase 2, velocity freeze, 10-3600 s at the 30 s CFD/thermal coupling interval: velocities
+* phase 2, velocity freeze, 10-3600 s at a 20 s CFD/thermal coupling interval: velocities
   frozen at the mean of the last second of phase 1 (paper: "averaged over the last second");
   air and surface temperatures rise from 5.5 C so that PMV (clo 1.0, met 1.1) is below -3
   at first and crosses 0 near 3060 s (paper: 3060 s in simulation); the mean air temperature at
@@ -50,7 +50,7 @@ FLOW_END_S = 10.0
 FLOW_DT_S = 0.1
 FLOW_SLOW_DT_S = 1.0
 FREEZE_END_S = 3600.0
-COUPLING_S = 30.0
+COUPLING_S = 20.0  # 50 mHz: a rate the protocol's whole-mHz GROUP field holds exactly
 FREEZE_AVERAGE_S = 1.0  # the frozen field is the mean of the last second of flow development
 RH_MEAN = 50.4
 MEASURED_TA_3600_C = 25.0  # assumed measured mean air temperature at 3600 s
@@ -394,7 +394,7 @@ Format: `docs/cfd-export.md`. Contents:
 | phase | kind | time | step | what |
 |---|---|---|---|---|
 | 1 | flow_development | 0-10 s | 0.1 s (temperatures, humidity: 1 s) | velocity mean and sigma per probe = Table 2, simulation columns |
-| 2 | velocity_freeze | 10-3600 s | 30 s (coupling interval) | velocities frozen at the mean of the last second of phase 1; temperatures rise from 5.5 C |
+| 2 | velocity_freeze | 10-3600 s | 20 s (coupling interval) | velocities frozen at the mean of the last second of phase 1; temperatures rise from 5.5 C |
 
 Design targets (checked by `tests/test_cfd_example.py`): PMV (clo 1.0, met 1.1, as the project's
 `comfort` engine computes it) at -3 while the temperatures are below 6 C, crossing 0 near 3060 s
