@@ -9,6 +9,7 @@ import sys
 import typer
 
 from host.commands import compare as compare_cmd
+from host.commands import demo as demo_cmd
 from host.commands import devices, replay as replay_cmd
 from host.commands import evaluate as evaluate_cmd
 from host.commands import report as report_cmd
@@ -26,6 +27,7 @@ def _options(debug: bool = typer.Option(False, "--debug", help="Show tracebacks 
     _state["debug"] = debug
 
 
+app.command("demo")(demo_cmd.demo)
 app.command("record")(record_cmd.record)
 app.command("replay")(replay_cmd.replay)
 app.command("evaluate")(evaluate_cmd.evaluate)

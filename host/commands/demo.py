@@ -1,0 +1,59 @@
+"""`tcm demo`: the seed paper's heat-up case measured (virtual manikin) and simulated (CFD replay),
+compared and reported, with no hardware.
+
+1. record `sim://heatup` (the real firmware under the MicroPython unix port, simulated ThermoCab)
+   for 60 minutes of device time, as fast as it runs;
+2. replay the example CFD export (examples/thermocab-heatup-cfd) through `cfd://`;
+3. compare the two (Table 2 statistics, RMSE, time to neutral) and report each recording.
+"""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from host import options as O
+from host.commands.record import run_recording
+from host.ports.virtual import ROOT
+from host.recorder import Settings
+
+EXAMPLE_EXPORT = ROOT / "examples" / "thermocab-heatup-cfd"
+HEATUP_S = 3600.0
+DEMO_CLO, DEMO_MET = 1.0, 1.1  # the paper's seated occupant; clothing as the example export was made for
+
+
+def demo(
+    out: Annotated[Path, typer.Option("--out", "-o", help="Folder for the recordings, reports and plots.")] = Path("demo-out"),
+    force: O.Force = False,
+) -> None:
+    """Record the heat-up case from the virtual manikin, replay its CFD twin, compare and report."""
+    from host.compare import run_compare
+    from host.commands.compare import print_comparison
+    from host.report import write_report
+    from host.tdms_read import read_recording
+
+    measurement, simulation = out / "measurement.tdms", out / "simulation.tdms"
+    raw = out / "measurement.raw"
+    if out.is_dir():
+        for path in (measurement, simulation, raw):
+            O.check_output(path, force)
+    out.mkdir(parents=True, exist_ok=True)
+    settings = Settings(clo=DEMO_CLO, met=DEMO_MET, duration_s=HEATUP_S)
+    started = time.monotonic()
+
+    typer.echo(f"1/3 measuring: virtual manikin sim://heatup, {HEATUP_S / 60:.0f} min of device time")
+    run_recording("sim://heatup?speed=max", measurement, settings, raw=raw, live=True, force=force)
+    typer.echo(f"2/3 simulating: CFD export {EXAMPLE_EXPORT.relative_to(ROOT)} through cfd://")
+    run_recording(f"cfd://{EXAMPLE_EXPORT}?speed=max", simulation, settings, raw=None, live=True, force=force)
+
+    typer.echo("3/3 comparing and reporting")
+    comparison, written = run_compare(measurement, simulation, out / "compare", force=force)
+    print_comparison(comparison, written)
+    for name, path in (("measurement", measurement), ("simulation", simulation)):
+        write_report(read_recording(path), out / f"report-{name}", force=force)
+    typer.echo(f"\ndone in {time.monotonic() - started:.0f} s. Look at:")
+    for path in (out / "compare" / "compare.md", out / "compare", out / "report-measurement",
+                 out / "report-simulation", measurement, simulation, raw):
+        typer.echo(f"  {path}")
