@@ -1,12 +1,13 @@
 """Benchmark: replay throughput of a large CFD export through the CFD shim.
 
-    .venv/bin/python bench/replay.py [--export DIR] [--hours H] [--tcm]
+    .venv/bin/python bench/replay.py [--export DIR] [--hours H] [--no-tcm]
 
 Makes (or takes) a large synthetic export (tools/make_cfd_example.py --large: 10 s at 1 kHz for
 all probes, then an H-hour velocity-freeze phase at 1 s; default H = 10), runs
 ``python -m tools.cfd_shim DIR --speed max`` on pipes, sends HELLO_REQ and START, reads
-everything until END and reports frames per second, MB/s and the shim's peak RSS. With
-``--tcm`` (when the host has ``tcm replay``) it also times ``tcm replay DIR --out x.tdms``.
+everything until END and reports frames per second, MB/s and the shim's peak RSS. Then (unless
+``--no-tcm``, and when the host has ``tcm replay``) it times ``tcm replay DIR --out x.tdms``: the
+whole host path, shim on a pty, frame reader, comfort engine and TDMS writer.
 """
 from __future__ import annotations
 
@@ -79,18 +80,25 @@ def bench_tcm(export: Path, tmp: Path):
         return None
     if subprocess.run([tcm, "replay", "--help"], capture_output=True).returncode != 0:
         return None
+    import re
     out = tmp / "replay.tdms"
     t0 = time.monotonic()
     r = subprocess.run([tcm, "replay", str(export), "--out", str(out)], capture_output=True, text=True)
-    return {"exit": r.returncode, "seconds": time.monotonic() - t0,
-            "tdms_mb": out.stat().st_size / 1e6 if out.exists() else 0.0, "stderr": r.stderr.strip()[-300:]}
+    seconds = time.monotonic() - t0
+    m = re.search(r"([\d,]+) frames", r.stdout)
+    frames = int(m.group(1).replace(",", "")) if m else 0
+    # RUSAGE_CHILDREN: the largest of all waited-for descendants (tcm and its shim).
+    rss_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    return {"exit": r.returncode, "seconds": seconds, "frames": frames, "frames_per_s": frames / seconds,
+            "peak_rss_mb": rss_mb, "tdms_mb": out.stat().st_size / 1e6 if out.exists() else 0.0,
+            "stderr": r.stderr.strip()[-300:]}
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--export", type=Path, help="an existing export (default: make one in a temp dir)")
     ap.add_argument("--hours", type=float, default=10.0, help="length of the frozen phase of the made export")
-    ap.add_argument("--tcm", action="store_true", help="also time `tcm replay` if the host has it")
+    ap.add_argument("--no-tcm", dest="tcm", action="store_false", help="do not also time `tcm replay`")
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory(prefix="tcm-bench-") as tmp:
         tmp = Path(tmp)
@@ -113,8 +121,12 @@ def main(argv=None) -> int:
             if t is None:
                 print("tcm replay: not available yet (skipped)")
             else:
-                print("tcm replay: exit %d in %.2f s, TDMS %.1f MB %s" % (t["exit"], t["seconds"], t["tdms_mb"],
-                                                                        t["stderr"]))
+                print("tcm replay: exit %d, %d frames in %.2f s (with start-up and validation): %.0f frames/s,"
+                      " peak RSS %.1f MB (largest process), TDMS %.1f MB %s"
+                      % (t["exit"], t["frames"], t["seconds"], t["frames_per_s"], t["peak_rss_mb"], t["tdms_mb"],
+                         t["stderr"]))
+                if t["exit"] != 0:
+                    return 1
     return 0
 
 
