@@ -323,3 +323,21 @@ def test_nan_keep_sends_fault(tmp_path):
         assert m.fields["status"][0] == C.ST_OK and m.fields["status"][9] == C.ST_OK
     finally:
         s.close()
+
+
+def test_no_check_bad_row_mid_stream(tmp_path):
+    """tools/cfd_shim.py: with --no-check a bad row met while streaming ends the run with a LOG
+    error naming the file and line, and exit code 2 (samples before it were sent)."""
+    d = write_export(tmp_path / "late", freeze_end=100.0, coupling=10.0)
+    f = d / "02_velocity_freeze" / "thermocouples.csv"
+    ls = f.read_text(encoding="utf-8").splitlines(keepends=True)
+    ls[6] = "15.000" + ls[6][ls[6].index(","):]  # 4th data row (t=50 s) goes back to 15 s
+    f.write_text("".join(ls), encoding="utf-8")
+    s = ShimProcess(d, "--no-check")
+    s.read_until(is_type(C.T_HELLO))
+    s.send(C.T_START)
+    got = s.read_until(lambda m: m.type == C.T_LOG and m.fields["level"] == C.LOG_ERROR)
+    assert "thermocouples.csv:7: time 15 s does not increase" in got[-1].fields["text"]
+    assert any(m.type == C.T_SAMPLES for m in got)
+    code, _, err = s.close()
+    assert code == 2 and "thermocouples.csv:7:" in err
