@@ -5,7 +5,6 @@ fast group 0: velocity of every anemometer probe, then air temperature of every 
 slow group 1: every thermocouple, the operative temperature, relative humidity, the humidity
 sensor's temperature, then the pressure when a barometer is present.
 """
-from protocol import constants as C
 from protocol import codec, manikin
 
 import config
@@ -13,14 +12,16 @@ import lut
 import sampler
 from drivers import ads1115, bmp280, max31856, max31865, sht4x
 
-ADC_SHIFT = 8  # calibration table step: 256 counts
+LINEAR_SHIFT = 12  # calibration table step for a linear calibration: 4096 counts (exact)
+POLY_SHIFT = 8  # and for a polynomial: 256 counts (interpolation error far below the noise)
 
 
 def calibration_lut(cal, full_scale_uv, path):
     """A Lut from the ADS1115 count (0..32767) to the calibrated quantity."""
     fn = config.check_calibration(cal, path)
     volts_per_count = full_scale_uv / 1e6 / 32768.0
-    return lut.build(lambda count: fn(count * volts_per_count), 0, 32767, ADC_SHIFT)
+    shift = LINEAR_SHIFT if cal.get("type") == "linear" else POLY_SHIFT
+    return lut.build(lambda count: fn(count * volts_per_count), 0, 32767, shift)
 
 
 class Acquisition:
@@ -99,4 +100,31 @@ class Acquisition:
         self.op_reader = op_reader
         self.hum_reader = hum_reader
         self.anem_reader = anem
-        _ = C
+        self.n_tc = len(tcs)
+        self.op_slot = op_reader._slot
+
+    def describe(self, gid, slot):
+        """A short reason for a channel's fault (for LOG messages; allocates)."""
+        if gid == 0:
+            return self.anem_reader.reason
+        if slot < self.n_tc:
+            sr = self.tc_reader.last_sr[slot]
+            if sr == 0xFF:
+                return "converter does not answer"
+            names = []
+            for bit, name in ((max31856.SR_OPEN, "open circuit"), (max31856.SR_OVUV, "over/under voltage"),
+                              (max31856.SR_TC_RANGE, "thermocouple out of range"),
+                              (max31856.SR_CJ_RANGE, "cold junction out of range")):
+                if sr & bit:
+                    names.append(name)
+            return ", ".join(names) or "fault status 0x%02x" % sr
+        if slot == self.op_slot:
+            f = self.op_reader.last_fault
+            if f == 0xFF:
+                return "converter does not answer"
+            return "RTD fault status 0x%02x" % f
+        for r in self.groups[1].readers:
+            if getattr(r, "_slot", None) == slot or getattr(r, "_rh", None) == slot \
+                    or getattr(r, "_t", None) == slot:
+                return r.reason
+        return "fault"

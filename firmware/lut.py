@@ -56,17 +56,19 @@ def build(fn, x_lo, x_hi, shift, frac=None):
     n = (x_hi - x0 + step - 1) >> shift
     if n < 1:
         n = 1
-    values = [float(fn(x0 + k * step)) for k in range(n + 1)]
+    # two passes over fn instead of a list of floats: no large block for a fragmented heap
     max_abs = 0.0
     max_dy = 0.0
+    prev = 0.0
     for k in range(n + 1):
-        v = values[k]
-        if v != v or v in (float("inf"), float("-inf")):
+        v = float(fn(x0 + k * step))
+        if v != v or v - v != 0.0:
             raise ValueError("calibration is not finite at x=%d" % (x0 + k * step))
         if abs(v) > max_abs:
             max_abs = abs(v)
-        if k and abs(v - values[k - 1]) > max_dy:
-            max_dy = abs(v - values[k - 1])
+        if k and abs(v - prev) > max_dy:
+            max_dy = abs(v - prev)
+        prev = v
     if frac is None:
         frac = MAX_FRAC
         while frac > 0 and (max_abs * (1 << frac) >= _LIMIT or max_dy * (1 << frac) * step >= _LIMIT):
@@ -74,7 +76,9 @@ def build(fn, x_lo, x_hi, shift, frac=None):
     if max_abs * (1 << frac) >= _LIMIT or max_dy * (1 << frac) * step >= _LIMIT:
         raise ValueError("calibration out of the fixed-point range")
     scale = 1 << frac
-    ys = array("i", [int(round(v * scale)) for v in values])
+    ys = array("i", bytes(4 * (n + 1)))
+    for k in range(n + 1):
+        ys[k] = int(round(fn(x0 + k * step) * scale))
     return Lut(x0, shift, ys, frac)
 
 

@@ -144,6 +144,7 @@ class AnemometerReader:
         self._backoff = Backoff(self._nadc)
         self.faulty = 0
         self.bus_errors = 0
+        self.reason = "ADC does not answer"
 
     def init(self):
         pass
@@ -173,9 +174,11 @@ class AnemometerReader:
                     if adc.ready():
                         self._raw[4 * c + ch] = adc.read()
                         return True
-                return False  # conversion timeout
+                self.reason = "ADC conversion timeout"
+                return False
             except OSError:
                 self.bus_errors += 1
+                self.reason = "ADC does not answer"
         return False
 
     def read(self, frame):
@@ -292,6 +295,7 @@ class HumidityReader:
         self.faulty = 0
         self.bus_errors = 0
         self.crc_errors = 0
+        self.reason = ""
 
     def init(self):
         try:
@@ -326,9 +330,11 @@ class HumidityReader:
                     self._backoff.ok(0)
                 else:
                     self.crc_errors += 1
+                    self.reason = "CRC mismatch"
                     self._fault(frame)
             except OSError:
                 self.bus_errors += 1
+                self.reason = "sensor does not answer"
                 self._fault(frame)
                 self._backoff.failed(0)
                 self._pending = False
@@ -346,6 +352,7 @@ class HumidityReader:
                 self._pending = True
             except OSError:
                 self.bus_errors += 1
+                self.reason = "sensor does not answer"
                 self._pending = False
                 self._backoff.failed(0)
 
@@ -360,6 +367,7 @@ class BarometerReader:
         self._backoff = Backoff(1)
         self.faulty = 0
         self.bus_errors = 0
+        self.reason = ""
 
     def init(self):
         pass
@@ -378,16 +386,19 @@ class BarometerReader:
             r = chip.read()
             if r == bmp280.LOST:
                 chip.init()
+            if r != bmp280.OK:
                 _not_ready(frame, slot)
                 self.faulty = 0
                 return
         except OSError:
             self.bus_errors += 1
+            self.reason = "sensor does not answer"
             self._backoff.failed(0)
             _fault(frame, slot)
             return
         p = chip.pressure()
         if p < 0:
+            self.reason = "pressure out of range"
             _fault(frame, slot)
             return
         frame.set_fixed(slot, p, chip.p_tab.frac)

@@ -26,6 +26,7 @@ _CTRL_MEAS = const(0x57)  # osrs_t x2, osrs_p x16, normal mode
 _CONFIG = const(0x48)  # t_sb 125 ms, IIR filter coefficient 4
 
 OK = const(0)
+NOT_READY = const(1)  # the data registers still hold their reset value (no measurement yet)
 LOST = const(2)  # ctrl_meas does not read back: the chip reset or was replaced
 
 PRESSURE_LO = 30000.0
@@ -82,13 +83,27 @@ class Compensation:
         off, scale = self.offset_scale(self.t_fine(adc_t))
         return self.final((1048576.0 - adc_p - off) * scale)
 
-    def adc_t_for(self, t):
-        """The raw temperature giving ``t`` C (bisection; used by tables and the fake chip)."""
-        return _bisect(self.temperature, t, 0, 1 << 20)
+    def adc_t_for(self, t, guess=None):
+        """The raw temperature giving ``t`` C (Newton from ``guess``, else bisection)."""
+        if guess is None:
+            return _bisect(self.temperature, t, 0, 1 << 20)
+        a = float(guess)
+        for _ in range(4):
+            f = self.temperature(a) - t
+            d = self.temperature(a + 64.0) - self.temperature(a)
+            if d == 0:
+                break
+            a -= f * 64.0 / d
+        return a
 
     def adc_p_for(self, p, adc_t):
-        """The raw pressure giving ``p`` Pa at raw temperature ``adc_t``."""
-        return _bisect(lambda a: -self.pressure(a, adc_t), -p, 0, 1 << 20)
+        """The raw pressure giving ``p`` Pa at raw temperature ``adc_t`` (inverts final() by
+        fixed-point iteration, then the linear part exactly)."""
+        p0 = p
+        for _ in range(6):
+            p0 = p0 - (self.final(p0) - p)
+        off, scale = self.offset_scale(self.t_fine(adc_t))
+        return 1048576.0 - off - p0 / scale
 
 
 def _bisect(fn, target, lo, hi):
@@ -127,14 +142,14 @@ class BMP280:
         comp = Compensation(parse_calibration(raw))
         a_lo = int(comp.adc_t_for(t_lo))
         a_hi = int(comp.adc_t_for(t_hi)) + 1
-        t_tab = lut.build(comp.temperature, a_lo, a_hi, 11)
-        o_tab = lut.build(lambda a: comp.offset_scale(comp.t_fine(a))[0], a_lo, a_hi, 11)
+        t_tab = lut.build(comp.temperature, a_lo, a_hi, 12)
+        o_tab = lut.build(lambda a: comp.offset_scale(comp.t_fine(a))[0], a_lo, a_hi, 12)
         s_fn = lambda a: comp.offset_scale(comp.t_fine(a))[1]  # noqa: E731
         s_max = max(abs(s_fn(a_lo)), abs(s_fn(a_hi)))
         s_frac = 22
         while s_frac > 16 and s_max * (1 << s_frac) >= (1 << 20):
             s_frac -= 1
-        s_tab = lut.build(s_fn, a_lo, a_hi, 11, s_frac)
+        s_tab = lut.build(s_fn, a_lo, a_hi, 12, s_frac)
         f_tab = lut.build(lambda x: comp.final(x / 64.0), int(PRESSURE_LO * 64),
                           int(PRESSURE_HI * 64), 15)
         self._tables = (t_tab, o_tab, s_tab, f_tab)
@@ -152,13 +167,15 @@ class BMP280:
         self._i2c.writeto_mem(self.address, _REG_CTRL_MEAS, one)
 
     def read(self):
-        """Read status, control and the raw values in one transfer; OK or LOST."""
+        """Read status, control and the raw values in one transfer; OK, NOT_READY or LOST."""
         b = self._buf
         self._i2c.readfrom_mem_into(self.address, _REG_STATUS, b)
         if b[1] != _CTRL_MEAS:
             return LOST
         self.adc_p = (b[4] << 12) | (b[5] << 4) | (b[6] >> 4)
         self.adc_t = (b[7] << 12) | (b[8] << 4) | (b[9] >> 4)
+        if self.adc_p == 0x80000 or self.adc_t == 0x80000:
+            return NOT_READY
         return OK
 
     def temperature(self):

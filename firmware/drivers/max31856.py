@@ -44,7 +44,14 @@ LOST = const(2)  # the configuration registers do not read back: chip reset, abs
 
 
 class MAX31856:
-    """One converter on ``spi`` selected by ``cs`` (an object with ``low()`` and ``high()``)."""
+    """One converter on ``spi`` selected by ``cs`` (an object with ``low()`` and ``high()``).
+
+    The transfer buffers are shared by all instances (class attributes): the chips of a bank are
+    read one after the other, and 32 converters would otherwise hold 96 small buffers.
+    """
+    _wr = bytearray(4)
+    _tx = bytearray(1 + _N_REGS)  # all zero: a read from CR0 (0x00) onwards
+    _rx = bytearray(1 + _N_REGS)
 
     def __init__(self, spi, cs, tc_type=TC_TYPE_T, mains_hz=50, averaging=1):
         self._spi = spi
@@ -52,10 +59,6 @@ class MAX31856:
         avg_bits = {1: 0, 2: 1, 4: 2, 8: 3, 16: 4}[averaging]
         self._cr0 = _CR0_CMODE | _CR0_OCFAULT_1 | (_CR0_50HZ if mains_hz == 50 else 0)
         self._cr1 = (avg_bits << 4) | tc_type
-        self._wr = bytearray(4)
-        self._tx = bytearray(1 + _N_REGS)
-        self._rx = bytearray(1 + _N_REGS)
-        self._tx[0] = _REG_CR0
         self.sr = 0
         self.raw = 0  # last linearised TC temperature, 1/128 C
         self.cj = 0  # last cold-junction temperature, 1/64 C

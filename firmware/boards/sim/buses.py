@@ -14,12 +14,16 @@ class FakeI2C:
     def __init__(self):
         self._chips = {}
         self.transactions = 0
+        self.cost_us = 0  # device time per transfer (fault slow_i2c; speed=max only)
+        self.clock = None
 
     def attach(self, address, chip):
         self._chips[address] = chip
 
     def _chip(self, addr):
         self.transactions += 1
+        if self.cost_us and self.clock.max:
+            self.clock.vt += self.cost_us
         chip = self._chips.get(addr)
         if chip is None or not chip.acks:
             raise _NACK
@@ -43,7 +47,7 @@ class FakeI2C:
 
 
 class FakeSPI:
-    """An SPI bus; the chip-select objects from ``cs(chip)`` set the selected chip."""
+    """An SPI bus; chip-select objects set ``selected``; the chip handles its own power."""
 
     def __init__(self):
         self.selected = None
@@ -55,7 +59,7 @@ class FakeSPI:
     def write_readinto(self, tx, rx):
         self.transactions += 1
         chip = self.selected
-        if chip is None or not chip.powered:
+        if chip is None:  # nothing selected: MISO pulled high
             for i in range(len(rx)):
                 rx[i] = 0xFF
             return
@@ -64,7 +68,7 @@ class FakeSPI:
     def write(self, tx):
         self.transactions += 1
         chip = self.selected
-        if chip is not None and chip.powered:
+        if chip is not None:
             chip.transfer(tx, None, len(tx))
 
 
@@ -77,7 +81,6 @@ class FakeCS:
 
     def low(self):
         self._spi.selected = self._chip
-        self._chip.selected()
 
     def high(self):
         self._spi.selected = None

@@ -37,62 +37,95 @@ class _Chip:
         pass
 
 
-class FakeMAX31856(_Chip):
-    """A MAX31856: 16 registers, auto-increment, writes at address | 0x80."""
+class FakeMAX31856Bank:
+    """``n`` MAX31856 converters (16 registers each, auto-increment, writes at address | 0x80)
+    in one object, so 32 chips cost one buffer; ``BankCS`` lines select chip ``sel``."""
 
-    def __init__(self):
-        super().__init__()
-        self.regs = bytearray(16)
-        self.open = False
-        self.power_on()
+    def __init__(self, n):
+        self.n = n
+        self.regs = bytearray(16 * n)
+        self.open = bytearray(n)
+        self.present = bytearray(n)
+        self.sel = 0
+        for i in range(n):
+            self.present[i] = 1
+            self.power_on(i)
 
-    def power_on(self):
+    def power_on(self, i):
         r = self.regs
-        for i in range(16):
-            r[i] = 0
-        r[0x01] = 0x03
-        r[0x02] = 0xFF
-        r[0x03] = 0x7F
-        r[0x04] = 0xC0
-        r[0x05] = 0x7F
-        r[0x06] = 0xFF
-        r[0x07] = 0x80
+        b = 16 * i
+        for k in range(16):
+            r[b + k] = 0
+        r[b + 0x01] = 0x03
+        r[b + 0x02] = 0xFF
+        r[b + 0x03] = 0x7F
+        r[b + 0x04] = 0xC0
+        r[b + 0x05] = 0x7F
+        r[b + 0x06] = 0xFF
+        r[b + 0x07] = 0x80
+
+    def set_present(self, i, present):
+        if present and not self.present[i]:
+            self.power_on(i)
+        self.present[i] = 1 if present else 0
 
     def transfer(self, tx, rx, n):
+        i = self.sel
+        if not self.present[i]:  # unplugged: MISO pulled high
+            if rx is not None:
+                for k in range(len(rx)):
+                    rx[k] = 0xFF
+            return
+        b = 16 * i
         a = tx[0]
         r = self.regs
         if a & 0x80:
             a &= 0x0F
-            for i in range(1, n):
+            for k in range(1, n):
                 if a <= 0x0B:
-                    v = tx[i]
+                    v = tx[k]
                     if a == 0:
                         v &= 0xFD  # FAULTCLR reads back 0
-                    r[a] = v
+                    r[b + a] = v
                 a = (a + 1) & 0x0F
-        else:
+        elif rx is not None:
             a &= 0x0F
-            if rx is not None:
-                rx[0] = 0xFF
-                for i in range(1, n):
-                    rx[i] = r[a]
-                    a = (a + 1) & 0x0F
+            rx[0] = 0xFF
+            for k in range(1, n):
+                rx[k] = r[b + a]
+                a = (a + 1) & 0x0F
 
-    def set_temperature(self, t_tc, t_cj):
-        """Linearised thermocouple and cold-junction temperatures in C (when converting)."""
+    def set_temperature(self, i, t_tc, t_cj):
+        """Linearised thermocouple and cold-junction temperatures of chip ``i`` in C."""
         r = self.regs
-        if not r[0] & 0x80:  # not in automatic conversion mode: registers keep their values
+        b = 16 * i
+        if not r[b] & 0x80:  # not in automatic conversion mode: registers keep their values
             return
         cj = int(round(t_cj * 64)) & 0x3FFF
-        r[0x0A] = (cj >> 6) & 0xFF
-        r[0x0B] = (cj << 2) & 0xFC
+        r[b + 0x0A] = (cj >> 6) & 0xFF
+        r[b + 0x0B] = (cj << 2) & 0xFC
         sr = 0
-        if self.open and r[0] & 0x30:
-            sr |= max31856.SR_OPEN
+        if self.open[i] and r[b] & 0x30:
+            sr = max31856.SR_OPEN | max31856.SR_TC_RANGE
             t_tc = 2047.0  # an open input floats towards full scale
-            sr |= max31856.SR_TC_RANGE
-        max31856.encode_ltcb(int(round(t_tc * 128)), r, 0x0C)
-        r[0x0F] = sr
+        max31856.encode_ltcb(int(round(t_tc * 128)), r, b + 0x0C)
+        r[b + 0x0F] = sr
+
+
+class BankCS:
+    """Chip-select line ``i`` of a bank (a demultiplexer output, active low)."""
+
+    def __init__(self, spi, bank, i):
+        self._spi = spi
+        self._bank = bank
+        self._i = i
+
+    def low(self):
+        self._bank.sel = self._i
+        self._spi.selected = self._bank
+
+    def high(self):
+        self._spi.selected = None
 
 
 class FakeMAX31865(_Chip):
@@ -113,6 +146,11 @@ class FakeMAX31865(_Chip):
         r[4] = 0xFF
 
     def transfer(self, tx, rx, n):
+        if not self.powered:
+            if rx is not None:
+                for k in range(len(rx)):
+                    rx[k] = 0xFF
+            return
         a = tx[0]
         r = self.regs
         if a & 0x80:
@@ -289,6 +327,7 @@ class FakeBMP280(_Chip):
         self.regs = bytearray(256)
         self._calib = calib
         self.comp = bmp280.Compensation(calib)
+        self._adc_t = None
         self.power_on()
 
     def power_on(self):
@@ -320,7 +359,9 @@ class FakeBMP280(_Chip):
         r = self.regs
         if r[0xF4] & 3 != 3:  # sleep or forced mode: no new results
             return
-        adc_t = int(round(self.comp.adc_t_for(t)))
+        adc_t = self.comp.adc_t_for(t, self._adc_t)
+        self._adc_t = adc_t
+        adc_t = int(round(adc_t))
         adc_p = int(round(self.comp.adc_p_for(p, adc_t)))
         r[0xF7] = (adc_p >> 12) & 0xFF
         r[0xF8] = (adc_p >> 4) & 0xFF

@@ -5,11 +5,11 @@ cycles, never inside one): it integrates the model, draws the fluctuations and p
 register the drivers will read. Fast quantities (anemometer voltages) are refreshed at every step,
 slow ones (thermocouples, Pt100, SHT4x, BMP280) at most every SLOW_REFRESH_US.
 """
-import math
+from array import array
 
 from boards.sim import chamber
 
-SLOW_REFRESH_US = 100000
+SLOW_REFRESH_US = 250000
 TC_NOISE = 0.04  # K, standard deviation of a thermocouple reading
 ANEM_T_NOISE = 0.05  # K, air temperature fluctuation seen by an anemometer probe
 RTD_NOISE = 0.005  # K
@@ -18,32 +18,41 @@ P_NOISE = 1.5  # Pa
 
 
 class Inverse:
-    """Volts for a calibrated quantity: the inverse of a calibration over the ADC range."""
+    """Volts for a calibrated quantity: the inverse of a calibration over the ADC range
+    (closed form for a linear one, a table of float32 otherwise)."""
 
-    def __init__(self, fn, v_hi, n=256):
-        self.vs = [v_hi * i / n for i in range(n + 1)]
-        self.qs = [fn(v) for v in self.vs]
-        self.increasing = self.qs[-1] >= self.qs[0]
+    def __init__(self, cal, fn, v_hi, n=128):
+        self.linear = None
+        if cal.get("type") == "linear":
+            self.linear = (float(cal.get("offset", 0.0)), float(cal["gain"]))
+            return
+        self.vs = array("f", [v_hi * i / n for i in range(n + 1)])
+        self.qs = array("f", [fn(v) for v in self.vs])
+        self.sign = 1.0 if self.qs[n] >= self.qs[0] else -1.0
 
     def __call__(self, q):
+        if self.linear is not None:
+            a, b = self.linear
+            return (q - a) / b
         qs = self.qs
         vs = self.vs
-        if not self.increasing:
-            q = -q
-            qs = [-x for x in qs]
-        if q <= qs[0]:
+        sg = self.sign
+        q *= sg
+        last = len(qs) - 1
+        if q <= qs[0] * sg:
             return vs[0]
-        if q >= qs[-1]:
-            return vs[-1]
-        lo, hi = 0, len(qs) - 1
+        if q >= qs[last] * sg:
+            return vs[last]
+        lo, hi = 0, last
         while hi - lo > 1:
             mid = (lo + hi) // 2
-            if qs[mid] <= q:
+            if qs[mid] * sg <= q:
                 lo = mid
             else:
                 hi = mid
-        d = qs[hi] - qs[lo]
-        f = (q - qs[lo]) / d if d else 0.0
+        q0 = qs[lo] * sg
+        d = qs[hi] * sg - q0
+        f = (q - q0) / d if d else 0.0
         return vs[lo] + f * (vs[hi] - vs[lo])
 
 
@@ -59,8 +68,10 @@ class World:
         self.slow_last = None
         probes = cfg["anemometers"]
         fs = cfg["adc"]["pga_mv"] / 1000.0
-        self.inv_v = [Inverse(check_calibration(p["velocity"], ""), fs) for p in probes]
-        self.inv_t = [Inverse(check_calibration(p["temperature"], ""), fs) for p in probes]
+        self.inv_v = [Inverse(p["velocity"], check_calibration(p["velocity"], ""), fs)
+                      for p in probes]
+        self.inv_t = [Inverse(p["temperature"], check_calibration(p["temperature"], ""), fs)
+                      for p in probes]
         self.probe_map = [(p["adc"], p["v_input"], p["t_input"]) for p in probes]
         self.probe_locations = [p["location"] for p in probes]
         self.tc_locations = [t["location"] for t in cfg["thermocouples"]]
@@ -86,15 +97,16 @@ class World:
         if not active and not self.active_faults:
             return
         self.active_faults = active
-        for c in ch["tc"]:
-            c.open = False
+        bank = ch["tc"]
+        for i in range(bank.n):
+            bank.open[i] = 0
         ch["rtd"].open = False
         ch["sht"].crc_fault = False
         ch["i2c"].cost_us = 0
         state = {}
         for f in active:
             if f.kind == "tc_open":
-                ch["tc"][f.target].open = True
+                bank.open[f.target] = 1
             elif f.kind == "rtd_open":
                 ch["rtd"].open = True
             elif f.kind == "sht_crc":
@@ -108,12 +120,13 @@ class World:
         for name, chip in self._named():
             s = state.get(name)
             chip.set_present(s != "removed", s == "nack")
+        for i in range(bank.n):
+            bank.set_present(i, state.get("tc%d" % i) != "removed")
 
     def _named(self):
         ch = self.chips
         out = [("ads%d" % i, c) for i, c in enumerate(ch["ads"])]
         out += [("sht", ch["sht"]), ("bmp", ch["bmp"]), ("rtd", ch["rtd"])]
-        out += [("tc%d" % i, c) for i, c in enumerate(ch["tc"])]
         return out
 
     def step_to(self, vt, force=False):
@@ -125,7 +138,7 @@ class World:
         if dt > 0:
             cab.step(dt)
             self.turb.step(min(dt, 10.0))
-        if self.schedule.faults:
+        if self.schedule is not None:
             self._apply_faults(vt / 1e6)
         g = self.gauss
         self.turb.values(self.velocities)
@@ -145,10 +158,11 @@ class World:
         ch = self.chips
         w = cab.p["tc_shell"]
         t_cj = cab.tm + 2.0  # the converters sit inside the manikin, slightly self-heated
-        for i, chip in enumerate(ch["tc"]):
+        bank = ch["tc"]
+        for i in range(bank.n):
             loc = self.tc_locations[i] if i < len(self.tc_locations) else "chest"
             t = (1.0 - w) * cab.local_air(loc) + w * cab.tm + TC_NOISE * g()
-            chip.set_temperature(t, t_cj)
+            bank.set_temperature(i, t, t_cj)
         from drivers.max31865 import rtd_resistance
         ch["rtd"].set_resistance(rtd_resistance(cab.to + RTD_NOISE * g()))
         t_sht = cab.local_air("chest") + 0.01 * g()
@@ -165,5 +179,3 @@ class World:
     def __repr__(self):
         return "World(t=%.1f)" % self.cab.t
 
-
-_ = math

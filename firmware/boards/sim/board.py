@@ -1,0 +1,280 @@
+"""The simulated board for the MicroPython unix port: fake buses, fake chips, the ThermoCab world
+and a virtual clock whose ``ticks_us`` wraps at 2**30 like the RP2040's.
+
+``speed=max``: the virtual clock stands still while the firmware works and jumps to the next
+deadline when it idles (a 60-minute heat-up takes seconds). ``speed=N``: the virtual clock runs
+N times real time (N may be fractional). The chamber is stepped in ``idle()``, between cycles.
+"""
+import sys
+import time
+
+import config
+from boards.sim import chamber
+from boards.sim.buses import FakeI2C, FakeSPI
+from boards.sim.chips import BankCS, FakeADS1115, FakeBMP280, FakeMAX31856Bank, FakeMAX31865, FakeSHT4x
+from boards.sim.world import World
+
+MASK = 0x3FFFFFFF
+HALF = 0x20000000
+SCENARIOS = ("heatup", "steady")
+STEADY_KEYS = ("ta", "tr", "v", "rh", "p")
+
+
+def ticks_add(t, delta):
+    return (t + delta) & MASK
+
+
+def ticks_diff(a, b):
+    return ((a - b + HALF) & MASK) - HALF
+
+
+class UsageError(Exception):
+    pass
+
+
+class Options:
+    def __init__(self):
+        self.board = "sim"
+        self.scenario = "heatup"
+        self.speed = "1"
+        self.seed = 1
+        self.ticks_start = 0
+        self.faults = []
+        self.sets = []
+        self.config = None
+
+
+def parse_args(argv):
+    """The launch contract's options (see main.py); raises UsageError."""
+    o = Options()
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a in ("-h", "--help"):
+            raise UsageError("usage: main.py --board sim [--scenario heatup|steady] [--speed max|N] "
+                             "[--seed N] [--ticks-start N] [--fault SPEC]... [--set KEY=VALUE]... "
+                             "[--config PATH]")
+        if i + 1 >= len(argv):
+            raise UsageError("option %s needs a value" % a)
+        v = argv[i + 1]
+        i += 2
+        if a == "--board":
+            o.board = v
+        elif a == "--scenario":
+            if v not in SCENARIOS:
+                raise UsageError("unknown scenario %r (heatup or steady)" % v)
+            o.scenario = v
+        elif a == "--speed":
+            o.speed = v
+        elif a == "--seed":
+            o.seed = _int(v, a)
+        elif a == "--ticks-start":
+            o.ticks_start = _int(v, a) & MASK
+        elif a == "--fault":
+            o.faults.append(v)
+        elif a == "--set":
+            if "=" not in v:
+                raise UsageError("--set needs KEY=VALUE, got %r" % v)
+            k, val = v.split("=", 1)
+            o.sets.append((k.strip(), val.strip()))
+        elif a == "--config":
+            o.config = v
+        else:
+            raise UsageError("unknown option %s" % a)
+    return o
+
+
+def _int(v, name):
+    try:
+        return int(v)
+    except ValueError:
+        raise UsageError("%s needs an integer, got %r" % (name, v))
+
+
+def _speed(text):
+    """'max' -> None; 'N' -> (num, den) integers with N = num / den."""
+    if text == "max":
+        return None
+    try:
+        f = float(text)
+    except ValueError:
+        raise UsageError("--speed needs max or a positive number, got %r" % text)
+    if not f > 0 or f > 1e6:
+        raise UsageError("--speed out of range: %r" % text)
+    den = 1000
+    return max(1, int(round(f * den))), den
+
+
+class VClock:
+    """Virtual microseconds since the simulator started (``vt``, an int)."""
+
+    def __init__(self, speed):
+        self.max = speed is None
+        self.vt = 0
+        if not self.max:
+            self._num, self._den = speed
+            self._real0 = time.ticks_us()
+
+    def refresh(self):
+        if not self.max:
+            self.vt = time.ticks_diff(time.ticks_us(), self._real0) * self._num // self._den
+
+    def real_us(self, virtual_us):
+        return virtual_us * self._den // self._num
+
+
+class SimBoard:
+    name = "sim"
+
+    def __init__(self, opts):
+        self.opts = opts
+        self.clock = VClock(_speed(opts.speed))
+        self.schedule = None
+        self._resets = []
+        if opts.faults:
+            from boards.sim import faults  # parsed only when there are faults
+            try:
+                self.schedule = faults.Schedule(opts.faults)
+            except faults.FaultSpecError as e:
+                raise UsageError(str(e))
+            self._resets = list(self.schedule.resets)
+        self.reset_pending = False
+        self._ticks0 = opts.ticks_start
+        self._boot_vt = 0
+        scenario_kw = {}
+        self._overrides = []
+        for k, v in opts.sets:
+            self._overrides.append((k, v))
+        cfg, _ = self.load_config()
+        rest = self._scenario_keys
+        if opts.scenario == "steady":
+            for k, v in rest:
+                if k not in STEADY_KEYS:
+                    raise UsageError("unknown --set key %r for steady (%s)" % (k, ", ".join(STEADY_KEYS)))
+                scenario_kw[k] = _float(v, k)
+            cab = chamber.Steady(**scenario_kw)
+            steady_v = cab.v_mean
+        else:
+            for k, v in rest:
+                if k not in chamber.ThermoCab.PARAMS:
+                    raise UsageError("unknown --set key %r for heatup" % k)
+                scenario_kw[k] = _float(v, k)
+            cab = chamber.ThermoCab(**scenario_kw)
+            steady_v = None
+        self.spi = FakeSPI()
+        self.i2c = FakeI2C()
+        self.i2c.clock = self.clock
+        tcs = FakeMAX31856Bank(32)
+        rtd = FakeMAX31865(cfg["operative"]["r_ref"])
+        ads = [FakeADS1115() for _ in range(4)]
+        sht = FakeSHT4x(self.clock)
+        bmp = FakeBMP280()
+        for addr, chip in zip((0x48, 0x49, 0x4A, 0x4B), ads):
+            self.i2c.attach(addr, chip)
+        self.i2c.attach(cfg["humidity"]["address"], sht)
+        self.i2c.attach(cfg["barometer"]["address"], bmp)
+        if cfg["barometer"]["enabled"] is False:
+            bmp.set_present(False)
+        self.chips = {"tc": tcs, "rtd": rtd, "ads": ads, "sht": sht, "bmp": bmp, "i2c": self.i2c}
+        self._tc_cs = [BankCS(self.spi, tcs, i) for i in range(32)]
+        self._rtd_cs = self.spi.cs(rtd)
+        self.world = World(self.clock, self.chips, cab,
+                           cfg, self.schedule, chamber.Gauss(opts.seed), steady_v)
+        self.stdin = sys.stdin.buffer
+        self.stdout = sys.stdout.buffer
+        import select
+        self._poll = select.poll()
+        self._poll.register(sys.stdin, select.POLLIN)
+
+    # ---- configuration
+    def load_config(self):
+        """(config, errors) from --config (or defaults) with the --set overrides applied."""
+        text = None
+        errors = []
+        if self.opts.config:
+            try:
+                with open(self.opts.config) as f:
+                    text = f.read()
+            except OSError as e:
+                errors.append("config: cannot read %s (%s); using defaults" % (self.opts.config, e))
+        cfg, errs = config.load(text)
+        errors += errs
+        self._scenario_keys = config.apply_overrides(cfg, self._overrides)
+        if len(self._scenario_keys) != len(self._overrides):
+            error = config.validate_merged(cfg)
+            if error:
+                errors.append("%s (from --set); using defaults" % error)
+                cfg = config.defaults()
+        return cfg, errors
+
+    def device_id(self):
+        return "sim-%d" % self.opts.seed
+
+    # ---- time
+    def ticks_us(self):
+        c = self.clock
+        if not c.max:
+            c.refresh()
+        return (self._ticks0 + c.vt - self._boot_vt) & MASK
+
+    ticks_add = staticmethod(ticks_add)
+    ticks_diff = staticmethod(ticks_diff)
+
+    # ---- wiring
+    def tc_cs(self, i):
+        return self._tc_cs[i]
+
+    def rtd_cs(self):
+        return self._rtd_cs
+
+    # ---- main loop hooks
+    def _input_ready(self):
+        for _ in self._poll.ipoll(0):
+            return True
+        return False
+
+    def idle(self, deadline):
+        """Wait for the deadline (ticks) or input; advance the virtual clock; step the world."""
+        c = self.clock
+        if c.max:
+            if deadline is None:
+                t0 = time.ticks_us()
+                self._poll.poll(50)
+                c.vt += time.ticks_diff(time.ticks_us(), t0)
+            elif not self._input_ready():
+                d = ticks_diff(deadline, self.ticks_us())
+                if d > 0:
+                    c.vt += d
+        else:
+            if deadline is None:
+                self._poll.poll(50)
+            else:
+                d = ticks_diff(deadline, self.ticks_us())
+                if d > 0:
+                    real = c.real_us(d)
+                    if real > 2000:
+                        self._poll.poll((real - 1000) // 1000)
+                    else:
+                        time.sleep_us(real)
+            c.refresh()
+        if self._resets and c.vt >= self._resets[0] * 1e6:
+            self._resets.pop(0)
+            self.reset_pending = True
+        self.world.step_to(c.vt)
+
+    def settle(self):
+        """After the drivers configured the chips: refresh every register once."""
+        self.world.step_to(self.clock.vt, force=True)
+
+    def reboot(self):
+        """In-process restart: the device clock restarts at --ticks-start."""
+        self.reset_pending = False
+        self._boot_vt = self.clock.vt
+        self.spi.selected = None
+
+
+def _float(v, k):
+    try:
+        return float(v)
+    except ValueError:
+        raise UsageError("--set %s needs a number, got %r" % (k, v))
