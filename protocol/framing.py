@@ -50,20 +50,15 @@ def crc32_into(buf, start, end, out, out_off):
     out[out_off + 3] = hi >> 8
 
 
+_CRC_SCRATCH = bytearray(4)
+
+
 def crc32_matches(buf, start, end):
     """True when the four bytes at ``buf[end:end + 4]`` are the CRC-32 of ``buf[start:end]``."""
-    hi = 0xFFFF
-    lo = 0xFFFF
-    hi_table = _CRC_HI
-    lo_table = _CRC_LO
-    for i in range(start, end):
-        index = (lo ^ buf[i]) & 0xFF
-        lo = ((lo >> 8) | ((hi & 0xFF) << 8)) ^ lo_table[index]
-        hi = (hi >> 8) ^ hi_table[index]
-    lo ^= 0xFFFF
-    hi ^= 0xFFFF
-    return (buf[end] == lo & 0xFF and buf[end + 1] == lo >> 8
-            and buf[end + 2] == hi & 0xFF and buf[end + 3] == hi >> 8)
+    crc = _CRC_SCRATCH
+    crc32_into(buf, start, end, crc, 0)
+    return (buf[end] == crc[0] and buf[end + 1] == crc[1] and buf[end + 2] == crc[2]
+            and buf[end + 3] == crc[3])
 
 
 def cobs_encode_into(src, n, dst):
