@@ -14,7 +14,7 @@ import pytest
 
 from protocol import manikin
 from tools import make_cfd_example as gen
-from tools.cfd_export import CfdExport, FastRow, SlowRow
+from tools.cfd_export import CfdExport, FastRow
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "thermocab-heatup-cfd"

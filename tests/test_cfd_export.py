@@ -13,7 +13,7 @@ import pytest
 
 from protocol import manikin
 from tools import cfd_export as fmt
-from tools.cfd_export import CfdExport, ExportError, FastRow, SlowRow
+from tools.cfd_export import CfdExport, ExportError, FastRow
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "thermocab-heatup-cfd"
