@@ -532,17 +532,9 @@ def markdown(c: Comparison, plots: dict[str, str] | None = None) -> str:
         _md_table(END_HEADER, end_rows(c)) if c.end else "No common end time.",
         "",
     ]
-    if c.only or c.missing_groups or c.notes:
-        lines += ["## Not compared", ""]
-        for g, om, os_ in c.only:
-            if om:
-                lines.append(f"- {g}: only in the measurement: {', '.join(om)}")
-            if os_:
-                lines.append(f"- {g}: only in the simulation: {', '.join(os_)}")
-        for g, lacking in c.missing_groups:
-            lines.append(f"- group {g} missing in the {' and '.join(lacking)}")
-        lines += [f"- {n}" for n in c.notes]
-        lines.append("")
+    not_compared = not_compared_lines(c)
+    if not_compared:
+        lines += ["## Not compared", ""] + [f"- {line}" for line in not_compared] + [""]
     if plots:
         lines += ["## Plots", ""]
         lines += [f"![{title}]({name})" for title, name in plots.items()]
@@ -703,6 +695,19 @@ def _write_all(c: Comparison, outs: OutputSet, plots) -> None:
                      for d in temp_diffs])
     outs.temp_text(MARKDOWN_NAME, markdown(c, PLOT_NAMES))
     outs.temp_text(CSV_NAME, csv_text(c))
+
+
+def not_compared_lines(c) -> list:
+    """What was not compared: channels only one source has, missing groups, notes."""
+    lines = []
+    for g, om, os_ in c.only:
+        if om:
+            lines.append(f"{g}: only in the measurement: {', '.join(om)}")
+        if os_:
+            lines.append(f"{g}: only in the simulation: {', '.join(os_)}")
+    for g, lacking in c.missing_groups:
+        lines.append(f"group {g} missing in the {' and '.join(lacking)}")
+    return lines + list(c.notes)
 
 
 def run_compare(measurement, simulation, out_dir, window=DEFAULT_WINDOW, threshold: float = DEFAULT_THRESHOLD,

@@ -11,10 +11,10 @@ from typing import Annotated
 import typer
 
 from host.errors import BadInput
+from host.options import Force
 
 DEFAULT_OUT = Path("compare-out")
 
-Force = Annotated[bool, typer.Option("--force", help="Overwrite existing output files.")]
 
 
 def compare(
@@ -75,13 +75,6 @@ def print_comparison(c, written) -> None:
         for row in cmp.end_rows(c):
             te.add_row(*row)
         console.print(te)
-    for g, om, os_ in c.only:
-        if om:
-            console.print(f"[dim]{g}: only in the measurement: {', '.join(om)}[/]")
-        if os_:
-            console.print(f"[dim]{g}: only in the simulation: {', '.join(os_)}[/]")
-    for g, lacking in c.missing_groups:
-        console.print(f"[dim]group {g} missing in the {' and '.join(lacking)}[/]")
-    for n in c.notes:
-        console.print(f"[dim]{n}[/]")
+    for line in cmp.not_compared_lines(c):
+        console.print(f"[dim]{line}[/]")
     console.print("Wrote " + ", ".join(str(p) for p in written))

@@ -10,7 +10,7 @@ from typing import Annotated
 
 import typer
 
-Force = Annotated[bool, typer.Option("--force", help="Overwrite existing output files.")]
+from host.options import Force
 
 
 def report(
