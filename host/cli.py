@@ -14,6 +14,7 @@ from host.commands import devices, replay as replay_cmd
 from host.commands import evaluate as evaluate_cmd
 from host.commands import report as report_cmd
 from host.commands import inspect as inspect_cmd
+from host.commands import probes as probes_cmd
 from host.commands import record as record_cmd
 from host.errors import BadInput, RunFailed
 
@@ -35,6 +36,7 @@ app.command("compare")(compare_cmd.compare)
 app.command("report")(report_cmd.report)
 app.command("inspect")(inspect_cmd.inspect)
 app.command("ports")(devices.ports)
+app.add_typer(probes_cmd.app, name="probes")
 app.command("virtual")(devices.virtual)
 
 
