@@ -176,3 +176,18 @@ def test_sigkill_leaves_a_readable_file(tmp_path):
     t = f[layout.VELOCITY][layout.TIME][:]
     # at most 2 s of the ~4 s streamed may be missing (segments are written every second)
     assert t.max() >= 1.5, t.max()
+
+
+def test_a_busy_port_is_refused(tmp_path):
+    import serial
+
+    master, slave = pty.openpty()
+    holder = serial.Serial(os.ttyname(slave), exclusive=True)  # another program has the port
+    try:
+        result = tcm("record", "--port", os.ttyname(slave), "--out", tmp_path / "b.tdms", "--no-live")
+    finally:
+        holder.close()
+        os.close(master)
+        os.close(slave)
+    assert result.returncode == 2 and "busy" in result.stderr
+    assert not (tmp_path / "b.tdms").exists()

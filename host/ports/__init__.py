@@ -125,10 +125,11 @@ def open_port(url: str, *, default_speed: str = "max") -> Port:
 
         url = discovery.find_manikin()
     try:
-        link = serial.serial_for_url(url, timeout=READ_TIMEOUT_S, write_timeout=5)
+        # exclusive: a port another program holds is refused as busy instead of shared
+        link = serial.serial_for_url(url, timeout=READ_TIMEOUT_S, write_timeout=5, exclusive=True)
     except (serial.SerialException, OSError, ValueError) as exc:
         reason = str(exc)
-        if "could not open port" in reason and ("Errno 16" in reason or "busy" in reason.lower()):
+        if "exclusively lock" in reason or "Errno 16" in reason or "busy" in reason.lower():
             raise BadInput(f"port {url} is busy (another program has it open)") from exc
         raise BadInput(f"cannot open port {url}: {reason}") from exc
     return SerialPort(link, url)
