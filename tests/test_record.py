@@ -191,3 +191,18 @@ def test_a_busy_port_is_refused(tmp_path):
         os.close(slave)
     assert result.returncode == 2 and "busy" in result.stderr
     assert not (tmp_path / "b.tdms").exists()
+
+
+def test_ctrl_c_writes_everything_and_closes_the_file(tmp_path):
+    out = tmp_path / "interrupted.tdms"
+    process = subprocess.Popen([str(TCM), "record", "--port", f"cfd://{EXAMPLE_CFD}?speed=1", "--out", str(out),
+                                "--no-live"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(4)
+    process.send_signal(signal.SIGINT)
+    stdout, stderr = process.communicate(timeout=30)
+    assert process.returncode == 0, stderr
+    assert "interrupted" in stdout
+    f = TdmsFile.read(out)
+    assert f.properties["end_reason"] == "interrupted"
+    # the CFD export's flow development runs at 10 Hz: about 3 s of it arrived in 4 s of real time
+    assert len(f[layout.VELOCITY][layout.TIME]) >= 20
