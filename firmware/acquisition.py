@@ -29,8 +29,8 @@ class Acquisition:
     and ``errors`` (texts of problems found while setting up, sent as LOG warnings)."""
 
     def __init__(self, board, cfg):
-        self.errors = []
-        self.channels = []
+        self.errors = []  # type: list
+        self.channels = []  # type: list
         fast, slow = [], []  # (name, quantity, location, sensor)
         pga = config.ADC_PGA_MV.index(cfg["adc"]["pga_mv"])
         adcs = [ads1115.ADS1115(board.i2c, a, pga=pga) for a in cfg["adc"]["addresses"]]
@@ -69,7 +69,7 @@ class Acquisition:
         slow.append((hum["name"], manikin.Q_RELATIVE_HUMIDITY, hum["location"], manikin.S_HYGROMETER))
         slow.append((hum["name"] + " sensor", manikin.Q_AIR_TEMPERATURE, hum["location"],
                      manikin.S_HYGROMETER))
-        slow_readers = [tc_reader, op_reader, hum_reader]
+        slow_readers = [tc_reader, op_reader, hum_reader]  # type: list
 
         baro = cfg["barometer"]
         if baro["enabled"]:

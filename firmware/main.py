@@ -16,33 +16,18 @@ time (default 1). ``--ticks-start`` sets the first value of the 2**30-wrapping t
 steady: ta, tr, v, rh, p) and firmware settings (rate_fast, rate_slow in Hz, barometer=0|1,
 device_id, mains_hz). Fault grammar: boards/sim/faults.py and docs/firmware.md.
 """
-import gc
 import sys
 
-# Modules in dependency order, each compiled after a collection: compiling them in one nested
-# import leaves the parse trees' holes between the bytecode and fragments the heap.
-_CORE = ("protocol.constants", "protocol.fixed", "protocol.framing", "protocol.messages",
-         "protocol.codec", "protocol.manikin", "lut", "config", "drivers.max31856",
-         "drivers.max31865", "drivers.ads1115", "drivers.sht4x", "drivers.bmp280", "sampler",
-         "acquisition", "clock", "scheduler", "link", "app")
-_SIM = ("boards.sim.buses", "boards.sim.chips", "boards.sim.chamber", "boards.sim.world",
-        "boards.sim.board")
-
-
-def _preload(names):
-    for name in names:
-        gc.collect()
-        __import__(name)
-    gc.collect()
+import preload
 
 
 def _main():
     if sys.platform == "rp2":
-        _preload(_CORE)
+        preload.load(preload.CORE)
         from boards import pico
         board = pico.PicoBoard()
     else:
-        _preload(_CORE + _SIM)
+        preload.load(preload.CORE + preload.SIM)
         from boards.sim import board as sim
         try:
             opts = sim.parse_args(sys.argv[1:])
@@ -58,7 +43,7 @@ def _main():
     except KeyboardInterrupt:
         pass
     except Exception as e:  # never a traceback on the protocol stream
-        sys.print_exception(e, sys.stderr)
+        sys.print_exception(e, sys.stderr)  # type: ignore[arg-type]
         if sys.platform == "rp2":
             import machine
             machine.reset()

@@ -103,21 +103,19 @@ class ThermocoupleReader:
                 self._reinit[i] = 0
                 self.last_sr[i] = 0
                 continue
-            if r == max31856.LOST and not self._reinit[i]:
-                # the chip reset (or came back): configure it again, the next conversion tells
-                self._reinit[i] = 1
+            if r == max31856.FAULT:
+                self.last_sr[i] = chip.sr
+            else:  # configuration lost (reset, unplugged) or bus error: configure again
                 try:
                     chip.init()
                 except OSError:
                     self.bus_errors += 1
-                _not_ready(frame, slot)
-                continue
-            if r == max31856.FAULT:
-                self.last_sr[i] = chip.sr
-            else:
+                if not self._reinit[i]:  # first time: the next conversion tells
+                    self._reinit[i] = 1
+                    _not_ready(frame, slot)
+                    continue
                 self.last_sr[i] = 0xFF
                 backoff.failed(i)
-                self._reinit[i] = 0
             _fault(frame, slot)
             faulty += 1
         self.faulty = faulty
@@ -264,20 +262,19 @@ class OperativeReader:
                 self.faulty = 0
                 return
             self.last_fault = 0xC0  # out of the table: as a threshold fault
-        elif r == max31865.LOST and not self._reinit:
-            self._reinit = True
+        elif r == max31865.FAULT:
+            self.last_fault = chip.fault
+        else:  # configuration lost or bus error: configure again
             try:
                 chip.init()
             except OSError:
                 self.bus_errors += 1
-            _not_ready(frame, slot)
-            self.faulty = 0
-            return
-        elif r == max31865.FAULT:
-            self.last_fault = chip.fault
-        else:
+            if not self._reinit:
+                self._reinit = True
+                _not_ready(frame, slot)
+                self.faulty = 0
+                return
             self.last_fault = 0xFF
-            self._reinit = False
             self._backoff.failed(0)
         _fault(frame, slot)
 

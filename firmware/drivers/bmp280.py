@@ -125,7 +125,7 @@ class BMP280:
         self.address = address
         self._buf = bytearray(10)
         self._one = bytearray(1)
-        self._tables = None
+        self._tables = ()  # type: tuple
         self.adc_t = 0
         self.adc_p = 0
         self.chip_id = 0

@@ -152,7 +152,7 @@ class SimBoard:
                 if k not in STEADY_KEYS:
                     raise UsageError("unknown --set key %r for steady (%s)" % (k, ", ".join(STEADY_KEYS)))
                 scenario_kw[k] = _float(v, k)
-            cab = chamber.Steady(**scenario_kw)
+            cab = chamber.Steady(**scenario_kw)  # type: chamber.ThermoCab
             steady_v = cab.v_mean
         else:
             for k, v in rest:
@@ -162,8 +162,7 @@ class SimBoard:
             cab = chamber.ThermoCab(**scenario_kw)
             steady_v = None
         self.spi = FakeSPI()
-        self.i2c = FakeI2C()
-        self.i2c.clock = self.clock
+        self.i2c = FakeI2C(self.clock)
         tcs = FakeMAX31856Bank(32)
         rtd = FakeMAX31865(cfg["operative"]["r_ref"])
         ads = [FakeADS1115() for _ in range(4)]

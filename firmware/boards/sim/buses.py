@@ -11,11 +11,11 @@ _NACK = OSError(EIO)
 class FakeI2C:
     """An I2C bus; attach chips with ``attach(address, chip)``."""
 
-    def __init__(self):
-        self._chips = {}
+    def __init__(self, clock):
+        self._chips = {}  # type: dict
         self.transactions = 0
         self.cost_us = 0  # device time per transfer (fault slow_i2c; speed=max only)
-        self.clock = None
+        self.clock = clock
 
     def attach(self, address, chip):
         self._chips[address] = chip

@@ -63,26 +63,27 @@ def parse(spec):
                 raise FaultSpecError("empty interval in fault %r" % spec)
         else:
             start = _time(when, spec)
-    kind, target = body, None
+    kind, arg = body, ""
     if ":" in body:
-        kind, target = body.split(":", 1)
+        kind, arg = body.split(":", 1)
+    target = arg  # type: object
     if kind not in KINDS:
         raise FaultSpecError("unknown fault kind %r (one of %s)" % (kind, ", ".join(KINDS)))
     if kind == "tc_open":
         try:
-            target = int(target)
-        except (TypeError, ValueError):
+            target = int(arg)
+        except ValueError:
             raise FaultSpecError("tc_open needs a thermocouple index: %r" % spec)
-        if not 0 <= target < 32:
+        if not 0 <= int(arg) < 32:
             raise FaultSpecError("thermocouple index out of range in %r" % spec)
     elif kind == "nack":
-        if target not in I2C_CHIPS:
+        if arg not in I2C_CHIPS:
             raise FaultSpecError("nack needs one of %s: %r" % (", ".join(I2C_CHIPS), spec))
     elif kind == "removed":
-        ok = target in I2C_CHIPS or target == "rtd"
-        if not ok and target and target.startswith("tc"):
+        ok = arg in I2C_CHIPS or arg == "rtd"
+        if not ok and arg.startswith("tc"):
             try:
-                ok = 0 <= int(target[2:]) < 32
+                ok = 0 <= int(arg[2:]) < 32
             except ValueError:
                 ok = False
         if not ok:
@@ -90,11 +91,13 @@ def parse(spec):
                                  % spec)
     elif kind == "slow_i2c":
         try:
-            target = int(target)
-        except (TypeError, ValueError):
+            target = int(arg)
+        except ValueError:
             raise FaultSpecError("slow_i2c needs microseconds: %r" % spec)
-    elif target is not None:
+    elif arg:
         raise FaultSpecError("fault %r takes no target" % spec)
+    else:
+        target = None
     if kind == "reset":
         end = None
     return Fault(kind, target, start, end, spec)

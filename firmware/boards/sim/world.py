@@ -103,7 +103,7 @@ class World:
         ch["rtd"].open = False
         ch["sht"].crc_fault = False
         ch["i2c"].cost_us = 0
-        state = {}
+        state = {}  # type: dict
         for f in active:
             if f.kind == "tc_open":
                 bank.open[f.target] = 1

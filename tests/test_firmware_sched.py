@@ -1,0 +1,60 @@
+"""Deadline scheduling and device time across the 2**30 wrap of ticks_us."""
+import pytest
+
+from protocol import constants as C
+from tests.test_firmware_support import Device, run_check, samples
+
+
+@pytest.fixture(scope="module")
+def r():
+    return run_check("sched_check", heap="512K")
+
+
+def test_ticks_arithmetic_wraps_at_2_30(r):
+    assert r["ticks_diff_wrap"] == 10
+    assert r["ticks_add_wrap"] == 5
+    assert (r["period_10hz"], r["period_20hz"], r["period_10mhz"]) == (100000, 50000, 100000000)
+
+
+def test_deadlines_through_the_wrap(r):
+    assert r["fired"] == 20
+    assert r["fired_steps"] == [100000]
+    assert r["monotonic"] and r["epoch_after"] == 1
+    assert r["overruns_clean"] == 0
+
+
+def test_late_cycle_skips_and_counts(r):
+    assert r["overruns_late"] == 2
+    assert r["next_after_late"] == 301000  # still on the grid start + k * period
+    assert r["until_after_late"] == 50000
+
+
+def test_stream_timestamps_stay_monotonic_across_the_wrap():
+    start = 2 ** 30 - 3_000_000  # three seconds before the wrap
+    with Device("--scenario", "steady", "--ticks-start", str(start)) as dev:
+        hello = dev.next()
+        assert hello.type == C.T_HELLO and hello.t_us == start
+        dev.send(C.T_START)
+        msgs = dev.until(lambda m: m.type == C.T_SAMPLES and m.t_us > 2 ** 30 + 3_000_000)
+        dev.send(C.T_STOP)
+    fast = [m.t_us for m in samples(msgs, 0)]
+    slow = [m.t_us for m in samples(msgs, 1)]
+    assert fast[0] < 2 ** 30 < fast[-1]
+    assert all(b - a == 100000 for a, b in zip(fast, fast[1:]))  # exact at speed=max
+    assert all(b - a == 1000000 for a, b in zip(slow, slow[1:]))
+    status = [m for m in msgs if m.type == C.T_STATUS]
+    assert status and all(s.fields["overruns"] == 0 for s in status)
+
+
+def test_overruns_are_counted_and_reported():
+    # every I2C transfer costs 2 ms of device time for 3 s: a fast cycle (~50 transfers) overruns
+    with Device("--scenario", "steady", "--fault", "slow_i2c:2000@2-5") as dev:
+        dev.next()
+        dev.send(C.T_START)
+        msgs = dev.until_time(8)
+        dev.send(C.T_STOP)
+    status = [m.fields for m in msgs if m.type == C.T_STATUS]
+    assert status[-1]["overruns"] > 5
+    fast = [m.t_us for m in samples(msgs, 0)]
+    steps = [b - a for a, b in zip(fast, fast[1:])]
+    assert max(steps) > 100000 and all(s % 100000 == 0 or s > 100000 for s in steps)
