@@ -5,6 +5,8 @@ fast group 0: velocity of every anemometer probe, then air temperature of every 
 slow group 1: every thermocouple, the operative temperature, relative humidity, the humidity
 sensor's temperature, then the pressure when a barometer is present.
 """
+import json
+
 from protocol import codec, manikin
 
 import config
@@ -16,12 +18,21 @@ LINEAR_SHIFT = 12  # calibration table step for a linear calibration: 4096 count
 POLY_SHIFT = 8  # and for a polynomial: 256 counts (interpolation error far below the noise)
 
 
-def calibration_lut(cal, full_scale_uv, path):
-    """A Lut from the ADS1115 count (0..32767) to the calibrated quantity."""
+def calibration_lut(cal, full_scale_uv, path, cache=None):
+    """A Lut from the ADS1115 count (0..32767) to the calibrated quantity; probes with the same
+    calibration share one table (``cache``: dict keyed by the calibration's JSON text)."""
+    key = None
+    if cache is not None:
+        key = json.dumps(cal)
+        if key in cache:
+            return cache[key]
     fn = config.check_calibration(cal, path)
     volts_per_count = full_scale_uv / 1e6 / 32768.0
     shift = LINEAR_SHIFT if cal.get("type") == "linear" else POLY_SHIFT
-    return lut.build(lambda count: fn(count * volts_per_count), 0, 32767, shift)
+    table = lut.build(lambda count: fn(count * volts_per_count), 0, 32767, shift)
+    if cache is not None:
+        cache[key] = table
+    return table
 
 
 class Acquisition:
@@ -31,16 +42,32 @@ class Acquisition:
     def __init__(self, board, cfg):
         self.errors = []  # type: list
         self.channels = []  # type: list
+        # The tables first, while the heap still has large free blocks; small objects after.
+        baro = cfg["barometer"]
+        barometer = None
+        if baro["enabled"]:
+            chip = bmp280.BMP280(board.i2c, baro["address"])
+            try:
+                chip.setup()
+                barometer = chip
+            except (OSError, ValueError) as e:
+                if baro["enabled"] is True:
+                    self.errors.append("barometer at 0x%02x: not found (%s)" % (baro["address"], e))
+        op = cfg["operative"]
+        table = max31865.cvd_table(op["r0"], op["r_ref"])
         fast, slow = [], []  # (name, quantity, location, sensor)
         pga = config.ADC_PGA_MV.index(cfg["adc"]["pga_mv"])
         adcs = [ads1115.ADS1115(board.i2c, a, pga=pga) for a in cfg["adc"]["addresses"]]
-        probes = cfg["anemometers"]
+        probes = cfg["anemometers"][:cfg["n_anemometers"]]
         v_luts, t_luts = [], []
+        cache = {}  # type: dict
         for i, p in enumerate(probes):
             path = "anemometers[%d]" % i
-            v_luts.append(calibration_lut(p["velocity"], adcs[0].full_scale_uv, path + ".velocity"))
+            v_luts.append(calibration_lut(p["velocity"], adcs[0].full_scale_uv, path + ".velocity",
+                                          cache))
             t_luts.append(calibration_lut(p["temperature"], adcs[0].full_scale_uv,
-                                          path + ".temperature"))
+                                          path + ".temperature", cache))
+        del cache
         n_p = len(probes)
         for p in probes:
             fast.append((p["name"], manikin.Q_VELOCITY, p["location"], manikin.S_ANEMOMETER))
@@ -52,13 +79,11 @@ class Acquisition:
 
         tc_type = config.TC_TYPES[cfg["thermocouple_type"]]
         tcs = []
-        for i, t in enumerate(cfg["thermocouples"]):
+        for i, t in enumerate(cfg["thermocouples"][:cfg["n_thermocouples"]]):
             tcs.append(max31856.MAX31856(board.spi, board.tc_cs(i), tc_type, cfg["mains_hz"]))
             slow.append((t["name"], manikin.Q_AIR_TEMPERATURE, t["location"], manikin.S_THERMOCOUPLE))
         tc_reader = sampler.ThermocoupleReader(tcs, 0)
 
-        op = cfg["operative"]
-        table = max31865.cvd_table(op["r0"], op["r_ref"])
         rtd = max31865.MAX31865(board.spi, board.rtd_cs(), table, op["wires"], cfg["mains_hz"])
         op_reader = sampler.OperativeReader(rtd, len(slow))
         slow.append((op["name"], manikin.Q_OPERATIVE_TEMPERATURE, op["location"], manikin.S_OPERATIVE))
@@ -71,30 +96,25 @@ class Acquisition:
                      manikin.S_HYGROMETER))
         slow_readers = [tc_reader, op_reader, hum_reader]  # type: list
 
-        baro = cfg["barometer"]
-        if baro["enabled"]:
-            chip = bmp280.BMP280(board.i2c, baro["address"])
-            try:
-                chip.setup()
-                slow_readers.append(sampler.BarometerReader(chip, len(slow)))
-                slow.append((baro["name"], manikin.Q_PRESSURE, baro["location"],
-                             manikin.S_BAROMETER))
-            except (OSError, ValueError) as e:
-                if baro["enabled"] is True:
-                    self.errors.append("barometer at 0x%02x: not found (%s)" % (baro["address"], e))
+        if barometer is not None:
+            slow_readers.append(sampler.BarometerReader(barometer, len(slow)))
+            slow.append((baro["name"], manikin.Q_PRESSURE, baro["location"], manikin.S_BAROMETER))
 
         for reader in [anem] + slow_readers:
             reader.init()
         rates = cfg["rates_mhz"]
         self.groups = []
+        self.channels = [None] * (len(fast) + len(slow))
+        index = 0
         for gid, (readers, descs) in enumerate(((
                 [anem], fast), (slow_readers, slow))):
             frame = codec.SamplesFrame(gid, len(descs))
             self.groups.append(sampler.Group(gid, manikin.GROUP_NAMES[gid], rates[gid],
                                              len(descs), readers, frame))
             for slot, (name, quantity, location, sensor) in enumerate(descs):
-                self.channels.append((len(self.channels), gid, slot, name, quantity,
-                                      manikin.UNITS[quantity], location, sensor))
+                self.channels[index] = (index, gid, slot, name, quantity, manikin.UNITS[quantity],
+                                        location, sensor)
+                index += 1
         # STATUS flag of each slot, for fault-change logs
         self.tc_reader = tc_reader
         self.op_reader = op_reader

@@ -3,6 +3,8 @@
 Keys (all optional; see docs/firmware.md for the full reference):
 
 ``device_id`` str; ``mains_hz`` 50 or 60; ``rates_mhz`` [fast, slow] in milli-hertz;
+``n_anemometers`` (0..8, default 8) and ``n_thermocouples`` (0..32, default 32): how many of the
+listed sensors are fitted;
 ``anemometers`` list (max 8) of {name, location, adc, v_input, t_input, velocity, temperature}
 where a calibration is {"type": "linear", "offset": a, "gain": b} or
 {"type": "poly", "coeffs": [c0, c1, ...]} of the input voltage in volts;
@@ -12,7 +14,7 @@ where a calibration is {"type": "linear", "offset": a, "gain": b} or
 ``enabled`` true, false or "auto" (present when a BMP280/BME280 answers).
 
 List entries merge over the default entry of the same index, so ``{"thermocouples": [{"name":
-"Brow"}]}`` renames the first site and keeps the other 31. A file that does not parse or does not
+"Brow"}]}`` renames the first site and keeps the other 31; ``n_thermocouples`` drops the tail. A file that does not parse or does not
 validate is reported (``load`` returns the error texts, the app sends them as LOG errors and sets
 the config fault flag) and the built-in defaults are used instead.
 """
@@ -43,6 +45,8 @@ def defaults():
         "device_id": "",
         "mains_hz": 50,
         "rates_mhz": list(manikin.DEFAULT_RATE_MHZ),
+        "n_anemometers": MAX_ANEMOMETERS,
+        "n_thermocouples": MAX_THERMOCOUPLES,
         "anemometers": anemometers,
         "adc": {"addresses": [0x48, 0x49, 0x4A, 0x4B], "pga_mv": 4096},
         "thermocouples": [{"name": n, "location": loc} for n, loc in manikin.THERMOCOUPLE_SITES],

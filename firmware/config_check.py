@@ -17,14 +17,12 @@ def merge(base, user, path):
         elif isinstance(old, list) and old and isinstance(old[0], dict):
             if not isinstance(value, list):
                 raise ConfigError("%s.%s: expected a list" % (path, key))
-            merged = []
+            if len(value) > len(old):
+                raise ConfigError("%s.%s: at most %d entries" % (path, key, len(old)))
             for i, item in enumerate(value):
-                entry = dict(old[i]) if i < len(old) else dict(old[-1])
-                if i >= len(old) and "name" not in item:
-                    raise ConfigError("%s.%s[%d]: a new entry needs a name" % (path, key, i))
+                entry = dict(old[i])
                 merge(entry, item, "%s.%s[%d]" % (path, key, i))
-                merged.append(entry)
-            base[key] = merged
+                old[i] = entry
         else:
             base[key] = value
 
@@ -68,9 +66,9 @@ def validate(cfg):
         _int(a, "adc.addresses[%d]" % i, 0x48, 0x4B)
     if adc["pga_mv"] not in ADC_PGA_MV:
         raise ConfigError("adc.pga_mv: expected one of %s" % (ADC_PGA_MV,))
+    _int(cfg["n_anemometers"], "n_anemometers", 0, MAX_ANEMOMETERS)
+    _int(cfg["n_thermocouples"], "n_thermocouples", 0, MAX_THERMOCOUPLES)
     probes = cfg["anemometers"]
-    if len(probes) > MAX_ANEMOMETERS:
-        raise ConfigError("anemometers: at most %d" % MAX_ANEMOMETERS)
     for i, p in enumerate(probes):
         path = "anemometers[%d]" % i
         _str(p["name"], path + ".name")
@@ -81,8 +79,6 @@ def validate(cfg):
         check_calibration(p["velocity"], path + ".velocity")
         check_calibration(p["temperature"], path + ".temperature")
     tcs = cfg["thermocouples"]
-    if len(tcs) > MAX_THERMOCOUPLES:
-        raise ConfigError("thermocouples: at most %d" % MAX_THERMOCOUPLES)
     for i, t in enumerate(tcs):
         _str(t["name"], "thermocouples[%d].name" % i)
         _str(t["location"], "thermocouples[%d].location" % i)

@@ -28,6 +28,8 @@ def _main():
         board = pico.PicoBoard()
     else:
         preload.load(preload.CORE + preload.SIM)
+        if "--fault" in sys.argv:
+            preload.load(("boards.sim.faults",))
         from boards.sim import board as sim
         try:
             opts = sim.parse_args(sys.argv[1:])

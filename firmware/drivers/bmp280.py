@@ -29,8 +29,8 @@ OK = const(0)
 NOT_READY = const(1)  # the data registers still hold their reset value (no measurement yet)
 LOST = const(2)  # ctrl_meas does not read back: the chip reset or was replaced
 
-PRESSURE_LO = 30000.0
-PRESSURE_HI = 115000.0
+PRESSURE_LO = 50000.0  # the table's range: sea level to about 5500 m, and weather on top
+PRESSURE_HI = 110000.0
 
 
 def _u16(b, i):
@@ -151,7 +151,7 @@ class BMP280:
             s_frac -= 1
         s_tab = lut.build(s_fn, a_lo, a_hi, 12, s_frac)
         f_tab = lut.build(lambda x: comp.final(x / 64.0), int(PRESSURE_LO * 64),
-                          int(PRESSURE_HI * 64), 15)
+                          int(PRESSURE_HI * 64), 16)
         self._tables = (t_tab, o_tab, s_tab, f_tab)
         self.t_tab = t_tab
         self.p_tab = f_tab

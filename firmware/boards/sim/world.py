@@ -66,7 +66,7 @@ class World:
         self.gauss = gauss
         self.vt_last = clock.vt
         self.slow_last = None
-        probes = cfg["anemometers"]
+        probes = cfg["anemometers"][:cfg["n_anemometers"]]
         fs = cfg["adc"]["pga_mv"] / 1000.0
         self.inv_v = [Inverse(p["velocity"], check_calibration(p["velocity"], ""), fs)
                       for p in probes]
