@@ -7,7 +7,7 @@ from boards.sim.chips import (EXAMPLE_CALIBRATION, BankCS, FakeADS1115, FakeBMP2
                               FakeMAX31856Bank, FakeMAX31865, FakeSHT4x)
 from drivers import ads1115, bmp280, max31856, max31865, sht4x
 
-out = {}
+out = {}  # type: dict
 
 
 class Clock:

@@ -37,7 +37,7 @@ if canary:
         def reset(self):
             pass
     a.groups[0].readers.append(Allocating())
-out = {"cycles": 0, "error": None, "statuses": []}
+out = {"cycles": 0, "error": None, "statuses": []}  # type: dict
 
 
 def step(us):
