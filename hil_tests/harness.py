@@ -60,9 +60,12 @@ class Samples:
         return Samples(self.t_us[mask], self.seq[mask], self.values[mask], self.status[mask])
 
     def between(self, t0_s: float, t1_s: float = float("inf")) -> "Samples":
-        """Samples with t0 <= t < t1 (device seconds)."""
-        t = self.t_s
-        return self.where((t >= t0_s) & (t < t1_s))
+        """Samples with t0 <= t < t1 (device seconds, compared in whole microseconds)."""
+        t0 = round(t0_s * US)
+        mask = self.t_us >= t0
+        if t1_s != float("inf"):
+            mask &= self.t_us < round(t1_s * US)
+        return self.where(mask)
 
 
 class Stream:
