@@ -3,7 +3,7 @@
 Usage: micropython cycle_bench.py [N]. Times N fast cycles (16 channels: 4 ADS1115 x 4 inputs,
 calibration tables, SAMPLES encoding and the write to /dev/null) and N/10 slow cycles (32 MAX31856,
 MAX31865, SHT4x, BMP280), the chamber step between them excluded; counts the bytes allocated with
-micropython.mem_total() and runs the same cycles again under heap_lock().
+mem_total() and runs the same cycles again under heap_lock().
 """
 import gc
 import json
@@ -18,6 +18,8 @@ preload.load(preload.CORE + preload.SIM)
 import app  # noqa: E402
 from boards.sim import board as sim  # noqa: E402
 
+# allocation statistics exist only in builds with MICROPY_MEM_STATS (the unix port, not rp2)
+mem_total = getattr(micropython, "mem_total")
 N = int(sys.argv[1]) if len(sys.argv) > 1 else 2000
 board = sim.SimBoard(sim.parse_args(["--speed", "max", "--scenario", "heatup"]))
 board.stdout = open("/dev/null", "wb")
@@ -38,7 +40,7 @@ def timed(group, n):
     for _ in range(5):
         gc.collect()
         f0 = gc.mem_free()
-        m0 = micropython.mem_total()
+        m0 = mem_total()
         t0 = time.ticks_us()
         vc = board.clock
         for _ in range(n):
@@ -46,7 +48,7 @@ def timed(group, n):
             clock.now()
             a.sample(group)
         dt = time.ticks_diff(time.ticks_us(), t0)
-        alloc = max(alloc, micropython.mem_total() - m0)
+        alloc = max(alloc, mem_total() - m0)
         garbage = max(garbage, f0 - gc.mem_free())
         best = dt if best is None or dt < best else best
     return best / n, alloc / n, garbage / n

@@ -1,8 +1,9 @@
 """The simulated board for the MicroPython unix port: fake buses, fake chips, the ThermoCab world
 and a virtual clock whose ``ticks_us`` wraps at 2**30 like the RP2040's.
 
-``speed=max``: the virtual clock stands still while the firmware works and jumps to the next
-deadline when it idles (a 60-minute heat-up takes seconds). ``speed=N``: the virtual clock runs
+``speed=max``: the virtual clock stands still while the firmware works or waits for commands and
+jumps to the next deadline when it idles (a 60-minute heat-up takes seconds; a seed gives the same
+stream every run). ``speed=N``: the virtual clock runs
 N times real time (N may be fractional). The chamber is stepped in ``idle()``, between cycles.
 """
 import sys
@@ -236,10 +237,8 @@ class SimBoard:
         """Wait for the deadline (ticks) or input; advance the virtual clock; step the world."""
         c = self.clock
         if c.max:
-            if deadline is None:
-                t0 = time.ticks_us()
+            if deadline is None:  # nothing scheduled: device time stands still (reproducible)
                 self._poll.poll(50)
-                c.vt += time.ticks_diff(time.ticks_us(), t0)
             elif not self._input_ready():
                 d = ticks_diff(deadline, self.ticks_us())
                 if d > 0:
