@@ -13,6 +13,7 @@ from host.commands import demo as demo_cmd
 from host.commands import devices, replay as replay_cmd
 from host.commands import evaluate as evaluate_cmd
 from host.commands import report as report_cmd
+from host.commands import firmware as firmware_cmd
 from host.commands import inspect as inspect_cmd
 from host.commands import probes as probes_cmd
 from host.commands import record as record_cmd
@@ -37,6 +38,7 @@ app.command("report")(report_cmd.report)
 app.command("inspect")(inspect_cmd.inspect)
 app.command("ports")(devices.ports)
 app.add_typer(probes_cmd.app, name="probes")
+app.add_typer(firmware_cmd.app, name="firmware")
 app.command("virtual")(devices.virtual)
 
 
