@@ -10,6 +10,7 @@ that compare a TDMS recording with the raw bytes it was made from.
 """
 from __future__ import annotations
 
+import io
 import os
 import pty
 import random
@@ -148,7 +149,8 @@ class Sim:
             self.device.stop()
             raise
         self.port = SerialPort(link, self.url, virtual=self.device)
-        self.session = Session(self.port)
+        self.raw = io.BytesIO()  # every byte the host read
+        self.session = Session(self.port, raw=self.raw)
         self.stream = Stream()
         self.stderr = ""
         self.closed = False
