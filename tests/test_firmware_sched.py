@@ -58,3 +58,18 @@ def test_overruns_are_counted_and_reported():
     fast = [m.t_us for m in samples(msgs, 0)]
     steps = [b - a for a, b in zip(fast, fast[1:])]
     assert max(steps) > 100000 and all(s % 100000 == 0 or s > 100000 for s in steps)
+
+
+def test_real_time_speed_factor():
+    import time
+    with Device("--scenario", "steady", speed="10") as dev:
+        dev.next()
+        dev.send(C.T_START)
+        t0 = time.monotonic()
+        msgs = dev.until_time(5.0)
+        elapsed = time.monotonic() - t0
+    fast = [m.t_us for m in samples(msgs, 0)]
+    assert len(fast) == 51
+    assert 0.35 < elapsed < 1.5  # 5 s of device time at 10x real time
+    steps = sorted(b - a for a, b in zip(fast, fast[1:]))
+    assert abs(steps[len(steps) // 2] - 100000) < 2000  # on the grid (the OS may delay a few)
