@@ -347,13 +347,36 @@ class CorruptingProxy:
                 pass
 
 
-def frames_hit(clean: bytes, flips: list[tuple[int, int]]) -> set[int]:
-    """Indices (in wire order) of the frames of ``clean`` that a flip destroyed.
+def wire_frames(data: bytes) -> list[tuple[int, int, int | None]]:
+    """Every 0x00-terminated chunk of a byte stream: (start, delimiter offset, seq), seq None where
+    the chunk is not a valid frame (e.g. the tail of a frame cut off by a flush)."""
+    import zlib
 
-    A flip inside a frame destroys it; a flip of a 0x00 delimiter merges it with the next frame,
-    which is destroyed as well.
-    """
-    ends = np.flatnonzero(np.frombuffer(bytes(clean), dtype=np.uint8) == 0)  # delimiter offsets
+    from cobs import cobs
+    out = []
+    start = 0
+    buf = bytes(data)
+    residue = 0x2144DF1C  # CRC-32 of any message followed by its own CRC
+    while True:
+        end = buf.find(b"\x00", start)
+        if end < 0:
+            return out
+        seq = None
+        try:
+            raw = cobs.decode(buf[start:end])
+            if len(raw) >= C.HEADER_LEN + C.CRC_LEN and zlib.crc32(raw) == residue:
+                seq = raw[2] | raw[3] << 8
+        except cobs.DecodeError:
+            pass
+        out.append((start, end, seq))
+        start = end + 1
+
+
+def frames_hit(frames: list[tuple[int, int, int | None]], flips: list[tuple[int, int]]) -> set[int]:
+    """Indices into ``frames`` (from :func:`wire_frames` of the clean stream) of the frames a flip
+    destroyed: a flip inside a frame destroys it; a flip of its 0x00 delimiter merges it with the
+    next frame, which is destroyed as well."""
+    ends = np.array([end for _, end, _ in frames])
     hit = set()
     for pos, _bit in flips:
         i = int(np.searchsorted(ends, pos))  # the frame whose delimiter is at or after pos
