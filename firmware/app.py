@@ -141,14 +141,15 @@ class App:
             prev = g.prev_status
             for slot in range(g.count):
                 s = st[at + slot]
-                p = prev[slot]
-                if s != p:
-                    prev[slot] = s
-                    if s == C.ST_FAULT:
-                        self.log(C.LOG_WARNING, "%s: fault (%s)" % (
-                            self._channel_name(g.gid, slot), self.acq.describe(g.gid, slot)))
-                    elif p == C.ST_FAULT and s == C.ST_OK:
-                        self.log(C.LOG_INFO, "%s: recovered" % self._channel_name(g.gid, slot))
+                p = prev[slot]  # the last OK or FAULT: a restart (NOT_READY) between them is no news
+                if s == p or s == C.ST_NOT_READY or s == C.ST_FROZEN:
+                    continue
+                prev[slot] = s
+                if s == C.ST_FAULT:
+                    self.log(C.LOG_WARNING, "%s: fault (%s)" % (
+                        self._channel_name(g.gid, slot), self.acq.describe(g.gid, slot)))
+                elif p == C.ST_FAULT:
+                    self.log(C.LOG_INFO, "%s: recovered" % self._channel_name(g.gid, slot))
 
     def _channel_name(self, gid, slot):
         for ch in self.acq.channels:
@@ -161,8 +162,8 @@ class App:
         msgs, bad_frames, bad_payloads = self.link.receive()
         for _ in range(bad_frames):
             self.link.send(C.T_NAK, (0, 0, C.NAK_BAD_FRAME))
-        for _ in range(bad_payloads):
-            self.link.send(C.T_NAK, (0, 0, C.NAK_BAD_PAYLOAD))
+        for cmd_type, cmd_seq in bad_payloads:
+            self.link.send(C.T_NAK, (cmd_type, cmd_seq, C.NAK_BAD_PAYLOAD))
         for m in msgs:
             handler = self._cmd_handlers.get(m.type) if m.fields is not None else None
             if handler is None:

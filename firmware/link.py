@@ -7,7 +7,8 @@ bytes are fed to the StreamDecoder (command handling may allocate; the sample cy
 """
 import select
 
-from protocol import codec
+from protocol import codec, framing
+from protocol.constants import HEADER_LEN, MAX_FRAME
 
 _RX_CHUNK = 64
 
@@ -20,7 +21,9 @@ class Link:
         self._poll = select.poll()
         self._poll.register(stdin, select.POLLIN)
         self._one = bytearray(1)
-        self._rx = bytearray(_RX_CHUNK)
+        self._frame = bytearray(MAX_FRAME + 1)  # one frame being received, up to its 0x00
+        self._flen = 0
+        self._hdr = bytearray(MAX_FRAME)
         self.enc = codec.FrameEncoder()
         self.dec = codec.StreamDecoder()
         self.eof = False
@@ -48,10 +51,19 @@ class Link:
         return False
 
     def receive(self):
-        """Read every waiting byte; return (messages, new bad frames, new bad payloads)."""
-        n = 0
-        rx = self._rx
-        while n < _RX_CHUNK and self.pending():
+        """Read the waiting bytes; return (messages, bad frames, bad payloads).
+
+        Frames go to the decoder one at a time, so a frame the decoder drops can be told apart:
+        a bad frame (CRC, COBS, size, version) counts once; a bad payload is returned as the
+        (type, seq) of its header, for a NAK that names the command.
+        """
+        msgs = []
+        bad_frames = 0
+        bad_payloads = []
+        buf = self._frame
+        for _ in range(_RX_CHUNK):
+            if not self.pending():
+                break
             try:
                 got = self._in.readinto(self._one)
             except OSError:
@@ -59,16 +71,31 @@ class Link:
             if not got:
                 self.eof = True
                 break
-            rx[n] = self._one[0]
-            n += 1
-        if not n:
-            return (), 0, 0
-        dec = self.dec
-        bad_frames = dec.crc_errors + dec.framing_errors + dec.version_errors
-        bad_payloads = dec.payload_errors
-        msgs = dec.feed(bytes(rx[:n]))
-        return (msgs, dec.crc_errors + dec.framing_errors + dec.version_errors - bad_frames,
-                dec.payload_errors - bad_payloads)
+            b = self._one[0]
+            if b != 0:
+                if self._flen < len(buf):
+                    buf[self._flen] = b
+                    self._flen += 1
+                # else: oversized; the decoder gets MAX_FRAME + 1 bytes and drops the frame
+                continue
+            n = self._flen
+            self._flen = 0
+            dec = self.dec
+            frames = dec.crc_errors + dec.framing_errors + dec.version_errors
+            payloads = dec.payload_errors
+            msgs += dec.feed(bytes(buf[:n]) + b"\x00")
+            bad_frames += dec.crc_errors + dec.framing_errors + dec.version_errors - frames
+            if dec.payload_errors != payloads:
+                bad_payloads.append(self._header(buf, n))
+        return msgs, bad_frames, bad_payloads
+
+    def _header(self, frame, n):
+        """(type, seq) of a COBS frame whose CRC held but whose payload did not fit."""
+        size = framing.cobs_decode_into(frame, n, self._hdr)
+        if size < HEADER_LEN:
+            return 0, 0
+        h = self._hdr
+        return h[1], h[2] | (h[3] << 8)
 
     def rx_errors(self):
         d = self.dec

@@ -288,6 +288,7 @@ class HumidityReader:
         self._rh = rh_slot
         self._t = t_slot
         self._pending = False
+        self._failing = False  # until the next good reading, a cycle without a result is a fault
         self._backoff = Backoff(1)
         self.faulty = 0
         self.bus_errors = 0
@@ -303,11 +304,13 @@ class HumidityReader:
     def reset(self):
         self._backoff.clear()
         self._pending = False
+        self._failing = False
 
     def _fault(self, frame):
         _fault(frame, self._rh)
         _fault(frame, self._t)
         self.faulty = 2
+        self._failing = True
 
     def read(self, frame):
         chip = self._chip
@@ -325,6 +328,7 @@ class HumidityReader:
                     frame.set_fixed(self._t, chip.temperature(), sht4x.FRAC)
                     frame.set_status(self._t, C.ST_OK)
                     self._backoff.ok(0)
+                    self._failing = False
                 else:
                     self.crc_errors += 1
                     self.reason = "CRC mismatch"
@@ -336,6 +340,8 @@ class HumidityReader:
                 self._backoff.failed(0)
                 self._pending = False
                 return
+        elif self._failing:
+            self._fault(frame)
         else:
             _not_ready(frame, self._rh)
             _not_ready(frame, self._t)

@@ -38,8 +38,8 @@ def test_open_thermocouple():
     assert all(s["fault_flags"] & C.F_THERMOCOUPLE for s in status(msgs, 4.5, 6))
     assert not any(s["fault_flags"] & C.F_THERMOCOUPLE for s in status(msgs, 7.5, 12))
     text = logs(msgs)
-    assert (C.LOG_WARNING, "Shin left air_temperature: fault (open circuit, thermocouple out of "
-            "range)".replace("Shin left", "Neck back")) in text
+    assert (C.LOG_WARNING,
+            "Neck back air_temperature: fault (open circuit, thermocouple out of range)") in text
     assert (C.LOG_INFO, "Neck back air_temperature: recovered") in text
 
 
@@ -74,7 +74,13 @@ def test_sensor_removed_and_plugged_back():
         assert m.fields["status"][33] == C.ST_FAULT
     good = at(msgs, 1, 15, 20)
     assert good and all(m.fields["status"][i] == C.ST_OK for m in good for i in (9, 32, 33, 34))
-    assert any("does not answer" in t for _, t in logs(msgs))
+    # while unplugged it is a fault throughout (not "not ready" between retries)
+    assert all(m.fields["status"][33] == C.ST_FAULT for m in at(msgs, 1, 3.5, 5.0))
+    text = logs(msgs)
+    assert any("does not answer" in t for _, t in text)
+    for name in ("Humidity relative_humidity", "Lower back air_temperature",
+                 "Operative temperature operative_temperature"):
+        assert (C.LOG_INFO, name + ": recovered") in text, (name, text)
 
 
 def test_reset_restarts_in_process():

@@ -153,6 +153,22 @@ def test_bad_frames_nak_and_streaming_goes_on(dev):
     assert st["rx_errors"] >= 3
 
 
+def test_short_payload_gets_nak_bad_payload_naming_the_command(dev):
+    from protocol import codec, framing
+    dev.next()
+    raw = bytearray(codec.MAX_RAW)
+    codec.write_header(raw, C.T_SET_RATE, 0x0A0B, 0, 0)
+    raw[C.HEADER_LEN] = 0  # group, then the u32 rate is missing
+    end = C.HEADER_LEN + 1
+    framing.crc32_into(raw, 0, end, raw, end)
+    out = bytearray(C.MAX_FRAME)
+    n = framing.cobs_encode_into(raw, end + C.CRC_LEN, out)
+    dev.raw(bytes(out[:n]) + b"\x00")
+    nak = dev.next()
+    assert nak.type == C.T_NAK
+    assert nak.fields == {"cmd_type": C.T_SET_RATE, "cmd_seq": 0x0A0B, "reason": C.NAK_BAD_PAYLOAD}
+
+
 def test_malformed_config_gives_log_error_and_defaults(tmp_path):
     bad = tmp_path / "config.json"
     bad.write_text('{"rates_mhz": [10000, 1000]')  # cut off (MicroPython's json is lenient
