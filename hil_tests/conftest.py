@@ -96,44 +96,21 @@ def heatup(tmp_path_factory) -> Recorded:
 # ---- the exact device bytecode --------------------------------------------------------------------
 @dataclass
 class MpyBuild:
-    root: Path  # holds firmware/ and protocol/ as .mpy files only
-    how: str  # "tcm firmware build" or "mpy-cross -march=armv6m (fallback)"
+    root: Path  # the device's filesystem: main.py (source, as on the board) and .mpy files
 
-    @property
-    def micropypath(self) -> str:
-        return f"{self.root / 'firmware'}:{self.root}"
-
-
-def _mpy_cross_build(dest: Path) -> None:
-    """What `tcm firmware build` does (until it exists): every firmware and protocol module
-    compiled by mpy-cross for the RP2040's Cortex-M0+ (armv6m), bytecode only."""
-    import shutil
-    mpy_cross = Path(virtual.micropython_binary()).with_name("mpy-cross")
-    cross = str(mpy_cross) if mpy_cross.exists() else shutil.which("mpy-cross")
-    assert cross, "mpy-cross not installed"
-    sources = [p for top in ("firmware", "protocol") for p in (harness.ROOT / top).rglob("*.py")
-               if "vectors" not in p.parts and "__pycache__" not in p.parts]
-    for src in sources:
-        rel = src.relative_to(harness.ROOT)
-        target = (dest / rel).with_suffix(".mpy")
-        target.parent.mkdir(parents=True, exist_ok=True)
-        subprocess.run([cross, "-march=armv6m", "-o", str(target), "-s", str(rel), str(src)],
-                       check=True, capture_output=True, timeout=60)
+    def command(self, url: str) -> tuple[list, dict]:
+        """sim_command's argv and environment for ``url``, pointed at the build instead of the
+        sources: the build's main.py, MICROPYPATH the build folder only."""
+        argv, env = virtual.sim_command(url, default_speed="max")
+        main = argv.index(str(virtual.FIRMWARE / "main.py"))
+        argv = argv[:main] + [str(self.root / "main.py")] + argv[main + 1:]
+        return argv, dict(env, MICROPYPATH=str(self.root))
 
 
 @pytest.fixture(scope="session")
 def mpy_build(tmp_path_factory) -> MpyBuild:
-    dest = tmp_path_factory.mktemp("mpy")
-    try:
-        from host.commands import firmware as fw_cmd  # the firmware author's `tcm firmware build`
-    except ImportError:
-        fw_cmd = None
-    if fw_cmd is not None and hasattr(fw_cmd, "build"):
-        result = harness.tcm("firmware", "build", "--out", dest, timeout=120)
-        assert result.returncode == 0, result.stderr
-        how = "tcm firmware build"
-    else:
-        _mpy_cross_build(dest)
-        how = "mpy-cross -march=armv6m (fallback: host/commands/firmware.py not there yet)"
-    assert not list(dest.rglob("*.py")), "the bytecode build must hold no source files"
-    return MpyBuild(dest, how)
+    """`tcm firmware build`: firmware/ and protocol/ compiled by mpy-cross -march=armv6m."""
+    root = tmp_path_factory.mktemp("mpy") / "build"
+    result = harness.tcm("firmware", "build", "--out", root, timeout=120)
+    assert result.returncode == 0, result.stderr
+    return MpyBuild(root)
