@@ -14,20 +14,10 @@ FAST_HZ, SLOW_HZ = 10, 1
 
 def channel_table():
     """CHANNEL values (index, group, slot, name, quantity, unit, location, sensor) of the default layout."""
-    rows = []
-    for name, location in M.ANEMOMETER_PROBES:
-        for quantity in (M.Q_VELOCITY, M.Q_AIR_TEMPERATURE):
-            rows.append((M.GROUP_FAST, name, quantity, location, M.S_ANEMOMETER))
-    for name, location in M.THERMOCOUPLE_SITES:
-        rows.append((M.GROUP_SLOW, name, M.Q_AIR_TEMPERATURE, location, M.S_THERMOCOUPLE))
-    rows.append((M.GROUP_SLOW, M.OPERATIVE_PROBE[0], M.Q_OPERATIVE_TEMPERATURE, M.OPERATIVE_PROBE[1], M.S_OPERATIVE))
-    for quantity in (M.Q_RELATIVE_HUMIDITY, M.Q_AIR_TEMPERATURE):
-        rows.append((M.GROUP_SLOW, M.HUMIDITY_PROBE[0], quantity, M.HUMIDITY_PROBE[1], M.S_HYGROMETER))
-    slots = {M.GROUP_FAST: 0, M.GROUP_SLOW: 0}
     table = []
-    for index, (group, name, quantity, location, sensor) in enumerate(rows):
-        table.append((index, group, slots[group], name, quantity, M.UNITS[quantity], location, sensor))
-        slots[group] += 1
+    for group, descs in zip((M.GROUP_FAST, M.GROUP_SLOW), M.default_channel_descriptors()):
+        for slot, (name, quantity, location, sensor) in enumerate(descs):
+            table.append((len(table), group, slot, name, quantity, M.UNITS[quantity], location, sensor))
     return table
 
 
@@ -58,8 +48,8 @@ def write_capture(path, hours, seed=1):
             v = np.abs(rng.normal(0.2, 0.06, (FAST_HZ, 8)))
             for k in range(FAST_HZ):
                 for i in range(8):
-                    fast.set_float(2 * i, v[k, i])
-                    fast.set_float(2 * i + 1, base_c + 0.3 * rng.standard_normal())
+                    fast.set_float(i, v[k, i])
+                    fast.set_float(8 + i, base_c + 0.3 * rng.standard_normal())
                 n = encoder.samples(fast, *codec.split_time_us((second * FAST_HZ + k) * 100_000))
                 chunk += encoder.out[:n]
             for i in range(n_slow):

@@ -1,9 +1,9 @@
 """Build the drivers, readers, groups and the channel table from a configuration and a board.
 
 Channel order (index = position in the CHANNEL table; slot = position in its group's SAMPLES):
-fast group 0: velocity of every anemometer probe, then air temperature of every probe;
-slow group 1: every thermocouple, the operative temperature, relative humidity, the humidity
-sensor's temperature, then the pressure when a barometer is present.
+``protocol.manikin.channel_descriptors`` (fast group 0: velocities, then air temperatures of the
+probes; slow group 1: thermocouples, operative temperature, humidity, the humidity sensor's
+temperature, the pressure when a barometer is present). The readers' slots follow that order.
 """
 import json
 
@@ -55,7 +55,6 @@ class Acquisition:
                     self.errors.append("barometer at 0x%02x: not found (%s)" % (baro["address"], e))
         op = cfg["operative"]
         table = max31865.cvd_table(op["r0"], op["r_ref"])
-        fast, slow = [], []  # (name, quantity, location, sensor)
         pga = config.ADC_PGA_MV.index(cfg["adc"]["pga_mv"])
         adcs = [ads1115.ADS1115(board.i2c, a, pga=pga) for a in cfg["adc"]["addresses"]]
         probes = cfg["anemometers"][:cfg["n_anemometers"]]
@@ -69,36 +68,32 @@ class Acquisition:
                                           path + ".temperature", cache))
         del cache
         n_p = len(probes)
-        for p in probes:
-            fast.append((p["name"], manikin.Q_VELOCITY, p["location"], manikin.S_ANEMOMETER))
-        for p in probes:
-            fast.append((p["name"], manikin.Q_AIR_TEMPERATURE, p["location"], manikin.S_ANEMOMETER))
         anem = sampler.AnemometerReader(
             adcs, [p["adc"] for p in probes], [p["v_input"] for p in probes],
             [p["t_input"] for p in probes], v_luts, t_luts, 0, n_p)
 
         tc_type = config.TC_TYPES[cfg["thermocouple_type"]]
         tcs = []
-        for i, t in enumerate(cfg["thermocouples"][:cfg["n_thermocouples"]]):
+        tc_cfg = cfg["thermocouples"][:cfg["n_thermocouples"]]
+        for i in range(len(tc_cfg)):
             tcs.append(max31856.MAX31856(board.spi, board.tc_cs(i), tc_type, cfg["mains_hz"]))
-            slow.append((t["name"], manikin.Q_AIR_TEMPERATURE, t["location"], manikin.S_THERMOCOUPLE))
         tc_reader = sampler.ThermocoupleReader(tcs, 0)
 
         rtd = max31865.MAX31865(board.spi, board.rtd_cs(), table, op["wires"], cfg["mains_hz"])
-        op_reader = sampler.OperativeReader(rtd, len(slow))
-        slow.append((op["name"], manikin.Q_OPERATIVE_TEMPERATURE, op["location"], manikin.S_OPERATIVE))
+        n_tc = len(tcs)
+        op_reader = sampler.OperativeReader(rtd, n_tc)
 
         hum = cfg["humidity"]
         sht = sht4x.SHT4x(board.i2c, hum["address"])
-        hum_reader = sampler.HumidityReader(sht, len(slow), len(slow) + 1)
-        slow.append((hum["name"], manikin.Q_RELATIVE_HUMIDITY, hum["location"], manikin.S_HYGROMETER))
-        slow.append((hum["name"] + " sensor", manikin.Q_AIR_TEMPERATURE, hum["location"],
-                     manikin.S_HYGROMETER))
+        hum_reader = sampler.HumidityReader(sht, n_tc + 1, n_tc + 2)
         slow_readers = [tc_reader, op_reader, hum_reader]  # type: list
 
         if barometer is not None:
-            slow_readers.append(sampler.BarometerReader(barometer, len(slow)))
-            slow.append((baro["name"], manikin.Q_PRESSURE, baro["location"], manikin.S_BAROMETER))
+            slow_readers.append(sampler.BarometerReader(barometer, n_tc + 3))
+        fast, slow = manikin.channel_descriptors(
+            [(p["name"], p["location"]) for p in probes], [(t["name"], t["location"]) for t in tc_cfg],
+            (op["name"], op["location"]), (hum["name"], hum["location"]),
+            (baro["name"], baro["location"]) if barometer is not None else None)
 
         for reader in [anem] + slow_readers:
             reader.init()

@@ -85,3 +85,31 @@ S_THERMOCOUPLE = "thermocouple"
 S_OPERATIVE = "ellipsoid_pt100"
 S_HYGROMETER = "sht4x"
 S_BAROMETER = "bmp280"
+
+
+def channel_descriptors(probes, thermocouples, operative, humidity, barometer=None):
+    """The channel table of a manikin: ``(fast, slow)`` lists of ``(name, quantity, location, sensor)``
+    in SAMPLES slot order.
+
+    ``probes`` and ``thermocouples`` are sequences of ``(name, location)``; ``operative``,
+    ``humidity`` and ``barometer`` are ``(name, location)`` (``barometer`` None when absent).
+    Fast group: the velocity of every probe, then the air temperature of every probe. Slow group:
+    every thermocouple, the operative temperature, the relative humidity, the humidity sensor's
+    own temperature (named ``"<name> sensor"``), then the pressure. Used by the firmware (with its
+    configuration) and by every other sender (the CFD shim, test and benchmark captures).
+    """
+    fast = [(name, Q_VELOCITY, location, S_ANEMOMETER) for name, location in probes]
+    fast += [(name, Q_AIR_TEMPERATURE, location, S_ANEMOMETER) for name, location in probes]
+    slow = [(name, Q_AIR_TEMPERATURE, location, S_THERMOCOUPLE) for name, location in thermocouples]
+    slow.append((operative[0], Q_OPERATIVE_TEMPERATURE, operative[1], S_OPERATIVE))
+    slow.append((humidity[0], Q_RELATIVE_HUMIDITY, humidity[1], S_HYGROMETER))
+    slow.append((humidity[0] + " sensor", Q_AIR_TEMPERATURE, humidity[1], S_HYGROMETER))
+    if barometer is not None:
+        slow.append((barometer[0], Q_PRESSURE, barometer[1], S_BAROMETER))
+    return fast, slow
+
+
+def default_channel_descriptors(barometer=False):
+    """``channel_descriptors`` of the default layout above."""
+    return channel_descriptors(ANEMOMETER_PROBES, THERMOCOUPLE_SITES, OPERATIVE_PROBE, HUMIDITY_PROBE,
+                               BAROMETER if barometer else None)

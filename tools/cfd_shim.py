@@ -55,23 +55,10 @@ POLL_EVERY = 64  # speed=max: look at stdin after this many frames
 
 
 def channel_table():
-    """``[(group, slot, name, quantity, unit, location, sensor)]`` in CHANNEL index order.
-
-    The same table as the firmware's (firmware/acquisition.py with the default configuration,
-    barometer absent): fast group all velocities, then all air temperatures, in probe order;
-    slow group the thermocouples, the operative probe, the hygrometer's humidity and its
-    temperature (named ``"<hygrometer> sensor"``).
-    """
-    fast = [(name, manikin.Q_VELOCITY, loc, manikin.S_ANEMOMETER) for name, loc in manikin.ANEMOMETER_PROBES]
-    fast += [(name, manikin.Q_AIR_TEMPERATURE, loc, manikin.S_ANEMOMETER) for name, loc in manikin.ANEMOMETER_PROBES]
-    slow = [(name, manikin.Q_AIR_TEMPERATURE, loc, manikin.S_THERMOCOUPLE) for name, loc in manikin.THERMOCOUPLE_SITES]
-    name, loc = manikin.OPERATIVE_PROBE
-    slow.append((name, manikin.Q_OPERATIVE_TEMPERATURE, loc, manikin.S_OPERATIVE))
-    name, loc = manikin.HUMIDITY_PROBE
-    slow.append((name, manikin.Q_RELATIVE_HUMIDITY, loc, manikin.S_HYGROMETER))
-    slow.append((name + " sensor", manikin.Q_AIR_TEMPERATURE, loc, manikin.S_HYGROMETER))
+    """``[(group, slot, name, quantity, unit, location, sensor)]`` in CHANNEL index order: the
+    firmware's table of the default layout, barometer absent (``manikin.channel_descriptors``)."""
     rows = []
-    for group, descs in ((manikin.GROUP_FAST, fast), (manikin.GROUP_SLOW, slow)):
+    for group, descs in zip((manikin.GROUP_FAST, manikin.GROUP_SLOW), manikin.default_channel_descriptors()):
         for slot, (name, q, loc, sensor) in enumerate(descs):
             rows.append((group, slot, name, q, manikin.UNITS[q], loc, sensor))
     return rows
