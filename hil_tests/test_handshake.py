@@ -1,6 +1,9 @@
 """Handshake: HELLO, the GROUP and CHANNEL table, the protocol version (docs/protocol.md,
 "Conversation" 1-2). Expectations: protocol/manikin.py's default layout and the firmware's own
 config.defaults(); exact equality, no tolerance."""
+import json
+
+import numpy as np
 import pytest
 
 from hil_tests.harness import FAST, SLOW, channel_table
@@ -134,3 +137,52 @@ def test_cfd_shim_announces_the_firmware_table_without_barometer(conversation):
     s, _ = conversation
     fw = [c[1:] for c in channel_table(s.stream) if c[7] != manikin.S_BAROMETER]
     assert [tuple(c) for c in cfd_shim.channel_table()] == fw
+
+
+def test_channel_table_follows_a_configuration_file(sim, tmp_path):
+    """docs/firmware.md Configuration: a JSON file merged over the defaults (list entries merge by
+    index), n_* counts cut the lists, barometer disabled removes its channel, rates and device id
+    as given. The table, the GROUP rates and the stream follow it."""
+    cfg = {"device_id": "manikin-7", "rates_mhz": [20000, 2000], "n_anemometers": 6,
+           "n_thermocouples": 30, "thermocouples": [{"name": "Brow"}],
+           "barometer": {"enabled": False}}
+    path = tmp_path / "config.json"
+    path.write_text(json.dumps(cfg))
+    s = sim(f"sim://steady?config={path}")
+    s.answer(C.T_HELLO_REQ, s.send(C.T_HELLO_REQ))
+    hello = s.stream.of_type(C.T_HELLO)[-1].fields
+    assert hello["device_id"] == "manikin-7"
+    table = channel_table(s.stream)
+    probes = list(manikin.ANEMOMETER_PROBES[:6])
+    sites = [("Brow", "head")] + list(manikin.THERMOCOUPLE_SITES[1:30])
+    assert [(c[3], c[6]) for c in table if c[1] == FAST and c[4] == manikin.Q_VELOCITY] == probes
+    assert [(c[3], c[6]) for c in table if c[7] == manikin.S_THERMOCOUPLE] == sites
+    assert not [c for c in table if c[7] == manikin.S_BAROMETER]
+    assert hello["n_channels"] == len(table) == 2 * 6 + 30 + 3
+    rates = {m.fields["group"]: m.fields["rate_mhz"] for m in s.stream.of_type(C.T_GROUP)}
+    assert rates == {FAST: 20000, SLOW: 2000}
+    s.start()
+    s.run_to(10)
+    assert (np.diff(s.stream.samples(FAST).t_us) == 50_000).all()
+    assert (np.diff(s.stream.samples(SLOW).t_us) == 500_000).all()
+    assert s.stream.samples(SLOW).values.shape[1] == 33
+    assert (s.stream.status()["fault_flags"] & C.F_CONFIG == 0).all()
+
+
+def test_a_bad_configuration_file_gives_a_log_the_config_flag_and_the_defaults(sim, tmp_path):
+    """docs/firmware.md: one LOG error naming the first problem (sent at boot, after the boot
+    HELLO), the F_CONFIG flag in every STATUS, the built-in defaults for the whole configuration --
+    never a crash loop."""
+    path = tmp_path / "config.json"
+    path.write_text(json.dumps({"anemometers": [{"velocity": {"type": "cubic"}}], "device_id": "x"}))
+    s = sim(f"sim://steady?config={path}")
+    s.answer(C.T_HELLO_REQ, s.send(C.T_HELLO_REQ))
+    assert channel_table(s.stream) == _expected_from_manikin()
+    assert s.stream.of_type(C.T_HELLO)[-1].fields["device_id"] == "sim-1"
+    s.start()
+    s.run_to(3)
+    assert (s.stream.status()["fault_flags"] & C.F_CONFIG).all()
+    # the LOG goes out at boot right after the boot HELLO: both may fall to pyserial's flush on open
+    if any(m.seq == 0 for m in s.stream.of_type(C.T_HELLO)):
+        errors = [t for _, level, t in s.stream.logs() if level == C.LOG_ERROR]
+        assert len(errors) == 1 and "anemometers[0].velocity.type" in errors[0], errors
