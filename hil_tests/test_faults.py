@@ -189,3 +189,30 @@ def test_no_fault_no_trouble(fault_run):
         assert (w.status == C.ST_OK).all() and np.isfinite(w.values).all()
     st = s.stream.status()
     assert (st["fault_flags"][st["t_s"] < FIRST_S] == 0).all()
+
+
+def test_a_fault_reaches_the_tdms_file_as_nan_and_fault_status(tmp_path):
+    """Through `tcm record`: ADS1115 #1 NACKs from 10 s to 20 s. Its two probes (Neck right, Torso
+    middle: probes 2 and 3 on adc 1 in the default wiring) read NaN with VelocityStatus 1 in the
+    TDMS file inside the window (after the latency), every other probe stays finite with status
+    0, and the two recover (after the backoff bound)."""
+    from hil_tests.harness import tcm
+    from host import layout
+    from host.tdms_read import read_recording
+
+    out = tmp_path / "fault.tdms"
+    result = tcm("record", "--port", "sim://steady?speed=max&fault=nack:ads1@10-20", "--out", out,
+                 "--duration", 40, "--no-live", timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert "Neck right" in result.stderr  # the firmware's LOG, echoed by tcm record
+    rec = read_recording(out)
+    v, status = rec[layout.VELOCITY], rec[layout.VELOCITY_STATUS]
+    t = v.time
+    inside = (t >= 10 + LATENCY_CYCLES * 0.1) & (t < 20)
+    after = t >= 20 + RECOVERY_CYCLES * 0.1
+    for name in v.names:
+        if name in ("Neck right", "Torso middle"):
+            assert np.isnan(v[name][inside]).all() and (status[name][inside] == C.ST_FAULT).all()
+            assert np.isfinite(v[name][after]).all() and (status[name][after] == C.ST_OK).all()
+        else:
+            assert np.isfinite(v[name]).all() and (status[name] == C.ST_OK).all(), name
