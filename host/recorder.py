@@ -19,7 +19,7 @@ from host import layout
 from host.assembler import Assembler, Rows
 from host.channel_map import ChannelMap
 from host.comfort_groups import comfort_channels, write_block
-from host.errors import RunFailed
+from host.errors import BadInput, RunFailed
 from host.framereader import SampleBatch
 from host.ports import DeviceLost
 from host.session import Session
@@ -210,7 +210,10 @@ class Recorder:
         self.live.restarts = self.session.restarts
         self.session.logs.append((C.LOG_WARNING, "device restarted; recording goes on"))
         previous = self.info
-        info = self.session.handshake()
+        try:
+            info = self.session.handshake()
+        except BadInput as exc:
+            raise RunFailed(f"after a device restart: {exc}") from exc
         if not info.same_table(previous):
             raise RunFailed(f"{self.session.port.name}: the device restarted with another channel table")
         self.assembler.restart()
@@ -236,8 +239,10 @@ class Recorder:
             sink.add(layout.VELOCITY_STATUS, t, list(status.T))
             sink.add(layout.AIR_TEMPERATURE, t, list(ta.T))
             frozen = status == C.ST_FROZEN
-            if self._evaluator is None:
+            if self._evaluator is None:  # until the first slow sample: only the last window is needed
                 self._early_fast.append((t, v, ta, frozen))
+                while self._early_fast[-1][0][0] - self._early_fast[0][0][-1] > self.settings.tu_window_s:
+                    self._early_fast.pop(0)
             else:
                 self._evaluator.add_fast(t, v, ta, frozen)
             self.live.v_m_s, self.live.ta_c = v[-1], ta[-1]
