@@ -1,10 +1,15 @@
 """The synthetic ThermoCab heat-up export (examples/thermocab-heatup-cfd) meets its design
-targets, which come from the seed paper (section 4, Table 2, Figure 10), and regenerates byte
-for byte.
+targets and regenerates byte for byte.
 
-PMV is computed here with an independent transcription of the ISO 7730:2005 Annex D program
-(checked below against rows of ISO 7730 Table D.1 to 0.01), so the example does not depend on
-the project's comfort engine.
+Sources of the expectations: the seed paper (section 4, Table 2, Figure 10) and the measurement the
+example is compared with, the virtual manikin (the firmware with its simulated ThermoCab):
+
+    tcm record --port "sim://heatup?speed=max" --out meas.tdms --duration 3600 --no-live --clo 1.0 --met 1.1
+
+Its numbers are constants here (MEASURED_*); the tests do not run the firmware. Everything else is
+read from the example itself and evaluated with the project's comfort engine (comfort.evaluate,
+as `tcm replay` uses it) or with an independent transcription of the ISO 7730:2005 Annex D program
+(checked below against rows of ISO 7730 Table D.1 to 0.01).
 """
 import filecmp
 import math
@@ -19,6 +24,11 @@ from tools.cfd_export import CfdExport, FastRow
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "thermocab-heatup-cfd"
 CLO, MET = 1.0, 1.1  # the brief and the paper's section 3.3 (met 1.1 seated)
+
+# The virtual-manikin recording (module docstring), read with host.tdms_read / tcm compare:
+MEASURED_TA_PROBES_3600_C = 29.38  # mean air temperature over the 8 anemometer probes at 3600 s
+MEASURED_RH_3600_PCT = 11.02  # relative humidity at 3600 s (constant vapour pressure, 52.3 % at 5.0 C)
+MEASURED_NEUTRAL_S = 3015.0  # first Comfort sample with PMV >= 0
 
 
 def pmv_iso7730(ta, tr, vr, rh, met, clo):
@@ -145,20 +155,7 @@ def _crossings(ts, pmv):
             for t0, t1, p0, p1 in zip(ts, ts[1:], pmv, pmv[1:]) if p0 < 0 <= p1]
 
 
-def test_pmv_crosses_zero_near_3060_s_independent_reference():
-    """Paper section 4 / Figure 10: PMV 0 after 3060 s in simulation. Plain ISO 7730 PMV of the
-    thermocouple mean, ISO 7726 tr, mean frozen velocity: tolerance 90 s (three coupling
-    intervals), because the example is tuned to the project's engine, whose whole-body weighting
-    and probe-based tr (paper eqs. 7-8) put the crossing about 60 s later than this reference."""
-    series = _pmv_series()
-    crossings = _crossings([s[0] for s in series], [s[3] for s in series])
-    assert len(crossings) == 1
-    assert crossings[0] == pytest.approx(3060.0, abs=90.0)
-
-
-def test_pmv_crosses_zero_at_3060_s_with_the_comfort_engine():
-    """The same with the project's engine (comfort.evaluate, clo 1.0, met 1.1), which `tcm replay`
-    uses: tolerance 30 s (1.5 coupling intervals; the generator was tuned to 3060 s with it)."""
+def _engine():
     np = pytest.importorskip("numpy")
     evaluate = pytest.importorskip("comfort.evaluate").evaluate
     fast, slow = _series()
@@ -170,9 +167,34 @@ def test_pmv_crosses_zero_at_3060_s_with_the_comfort_engine():
                  probe_locations=[loc for _, loc in manikin.ANEMOMETER_PROBES],
                  tc_locations=[loc for _, loc in manikin.THERMOCOUPLE_SITES], clo=CLO, met=MET,
                  frozen=np.array([[e.phase.frozen] * 8 for e in fast]))
-    crossings = _crossings([e.t for e in slow], list(b.pmv_model))
+    return slow, b
+
+
+def test_pmv_crosses_zero_near_3060_s_independent_reference():
+    """Paper section 4 / Figure 10: PMV 0 after 3060 s in simulation. Plain ISO 7730 PMV of the
+    thermocouple mean, ISO 7726 tr, mean frozen velocity: tolerance 60 s (three coupling
+    intervals), because the example is tuned to the project's engine, whose whole-body weighted
+    probe air temperature and probe-based tr (paper eqs. 7-8) put the crossing about 15 s later
+    than this reference."""
+    series = _pmv_series()
+    crossings = _crossings([s[0] for s in series], [s[3] for s in series])
+    assert len(crossings) == 1
+    assert crossings[0] == pytest.approx(3060.0, abs=60.0)
+
+
+def test_pmv_crosses_zero_at_3060_s_with_the_comfort_engine():
+    """The same with the project's engine (comfort.evaluate, clo 1.0, met 1.1), which `tcm replay`
+    uses: the interpolated crossing within 30 s of the paper's 3060 s (1.5 coupling intervals; the
+    generator was tuned to it), and the first 20 s sample with PMV >= 0 (what `tcm compare`
+    reports as the time to neutral) is 3060 s exactly, later than the measurement's 3015 s as in
+    the paper (3060 s vs 2984 s)."""
+    slow, b = _engine()
+    ts = [e.t for e in slow]
+    crossings = _crossings(ts, list(b.pmv_model))
     assert len(crossings) == 1
     assert crossings[0] == pytest.approx(3060.0, abs=30.0)
+    first = next(t for t, p in zip(ts, b.pmv) if p >= 0)
+    assert first == 3060.0 and first > MEASURED_NEUTRAL_S
     cold = [p for p, e in zip(b.pmv, slow) if max(e.thermocouples) < 6.0 and e.operative < 6.0]
     assert cold and all(p == -3.0 for p in cold)  # the clipped scale of Figure 10
 
@@ -185,15 +207,59 @@ def test_pmv_minus_three_while_cold():
     assert all(p1 >= p0 - 0.05 for (_, _, _, p0), (_, _, _, p1) in zip(series, series[1:]))  # rising
 
 
-def test_end_temperature_and_start_values():
-    """Paper section 4: mean air temperature at 3600 s 0.9 K above the measured (assumed 25.0 C),
-    tolerance 0.05 K; initial fluid 5.5 C and operative 5.4 C over the first 10 s (tolerance 0.1 K);
-    humidity 50.4 % mean in the simulation (tolerance 1 %)."""
-    _, slow = _series()
-    last = slow[-1]
+def test_end_temperature_0p9_k_above_the_measurement():
+    """Paper section 4: the mean air temperature over all probes at t = 3600 s is 0.9 K higher in
+    the simulation. The mean over the 8 anemometer probes (the `AirTemperature` group that
+    `tcm compare` averages) minus the virtual manikin's 29.38 C: 0.9 K, tolerance 0.05 K (the
+    0.04 K probe noise is zero-mean over the probes, so the mean is on the model to 0.001 K)."""
+    fast, _ = _series()
+    last = fast[-1]
     assert last.t == 3600.0
-    assert sum(last.thermocouples) / 32 - gen.MEASURED_TA_3600_C == pytest.approx(0.9, abs=0.05)
+    assert gen.MEASURED_TA_3600_C == MEASURED_TA_PROBES_3600_C
+    mean = sum(last.air_temperature) / len(last.air_temperature)
+    assert mean - MEASURED_TA_PROBES_3600_C == pytest.approx(0.9, abs=0.05)
+    meta = CfdExport(EXAMPLE).manifest.meta
+    assert meta["reference_measured_mean_air_temperature_3600s_c"].startswith("%.2f " % MEASURED_TA_PROBES_3600_C)
+
+
+def test_start_values():
+    """Paper section 4: fluid initialised at 5.5 C; operative temperature 5.4 C averaged over the
+    10 s of flow development; relative humidity 50.4 % averaged over them in the simulation.
+    Tolerances: 0.05 K for the temperatures (the 0.02-0.05 K noise of the cells averages out over
+    10 rows), 0.2 % for the humidity (0.05 K hygrometer noise is about 0.17 % RH per row)."""
+    _, slow = _series()
     flow = [e for e in slow if not e.phase.frozen]
-    assert sum(e.operative for e in flow) / len(flow) == pytest.approx(5.4, abs=0.1)
-    assert sum(sum(e.thermocouples) / 32 for e in flow) / len(flow) == pytest.approx(5.5, abs=0.1)
-    assert sum(e.humidity for e in slow) / len(slow) == pytest.approx(50.4, abs=1.0)
+    assert len(flow) == 10
+    assert sum(e.operative for e in flow) / len(flow) == pytest.approx(5.4, abs=0.05)
+    assert sum(sum(e.thermocouples) / 32 for e in flow) / len(flow) == pytest.approx(5.5, abs=0.05)
+    assert sum(e.humidity for e in flow) / len(flow) == pytest.approx(50.4, abs=0.2)
+
+
+def test_humidity_follows_a_constant_vapour_pressure():
+    """No humidification during the heat-up: the vapour pressure stays that of 50.4 % at 5.5 C and
+    the relative humidity falls as the air warms, as in the virtual manikin (11.02 % at 3600 s).
+    Vapour pressure of every row from its (relative humidity, air temperature) with the comfort
+    engine's saturation pressure (comfort.air, Magnus): within 0.2 % of 50.4 % x psat(5.5 C)
+    (the cells' rounding, 0.005 % RH of >= 10 % and 0.0005 K, is below 0.06 %). RH at 3600 s within
+    1 % (absolute) of the measurement's: the simulated air is 0.9 K warmer, about -0.6 %."""
+    air = pytest.importorskip("comfort.air")
+    _, slow = _series()
+    pv0 = 0.504 * float(air.saturation_vapour_pressure(5.5))
+    for e in slow:
+        pv = e.humidity / 100.0 * float(air.saturation_vapour_pressure(e.humidity_air_temperature))
+        assert pv == pytest.approx(pv0, rel=0.002), e.t
+    assert slow[-1].t == 3600.0
+    assert slow[-1].humidity == pytest.approx(MEASURED_RH_3600_PCT, abs=1.0)
+    assert slow[-1].humidity < slow[0].humidity / 4
+
+
+def test_long_exports_settle_after_the_ramp():
+    """The inlet ramp ends at 3600 s and holds (paper: 5 -> 30 C over 60 minutes), so exports
+    longer than the example (--large, tests/test_cfd_export.py) stay plausible: the model's
+    temperatures settle at T0 + rate x 3600 s (operative 0.1 K below), checked at 20000 s
+    (tolerance 1e-6 K: 16400 s after the ramp the 300 s and 180 s lags have died out), which lies
+    between 30 and 35 C (the inlet's 30 C plus the warmer synthetic air of this example)."""
+    settled = gen.T0_C + gen.RAMP_RATE * gen.RAMP_S
+    assert gen.mean_air_temperature(20000.0) == pytest.approx(settled, abs=1e-6)
+    assert gen.operative_temperature(20000.0) == pytest.approx(settled - gen.OP_OFFSET_K, abs=1e-6)
+    assert 30.0 < settled < 35.0

@@ -12,9 +12,11 @@ Figure 10); no solver produced them:
 * phase 2, velocity freeze, 10-3600 s at a 20 s CFD/thermal coupling interval: velocities
   frozen at the mean of the last second of phase 1 (paper: "averaged over the last second");
   air and surface temperatures rise from 5.5 C so that PMV (clo 1.0, met 1.1) is below -3
-  at first and crosses 0 near 3060 s (paper: 3060 s in simulation); the mean air temperature at
-  3600 s is 25.9 C, 0.9 K above an assumed measured 25.0 C (the paper gives only the
-  difference); relative humidity about 50 % (paper: 50.4 % mean in the simulation).
+  at first and crosses 0 near 3060 s (paper: 3060 s in simulation); the mean air temperature over
+  the anemometer probes at 3600 s is 30.28 C, 0.9 K above the 29.38 C of the measurement this
+  example is compared with (the virtual manikin, ``tcm record --port "sim://heatup?speed=max"``;
+  the paper gives only the difference); the vapour pressure stays constant, so the relative
+  humidity falls from 50.4 % at 5.5 C (paper: 50.4 % mean in the simulation) to about 10.5 %.
 
 Only the Python standard library is used (``random.Random`` is stable across Python versions),
 so the files regenerate byte for byte from the seed.
@@ -52,29 +54,100 @@ FLOW_SLOW_DT_S = 1.0
 FREEZE_END_S = 3600.0
 COUPLING_S = 20.0  # 50 mHz: a rate the protocol's whole-mHz GROUP field holds exactly
 FREEZE_AVERAGE_S = 1.0  # the frozen field is the mean of the last second of flow development
-RH_MEAN = 50.4
-MEASURED_TA_3600_C = 25.0  # assumed measured mean air temperature at 3600 s
-# Mean air temperature ta(t) = T0 + (T_INF - T0) * (1 - exp(-t / TAU_S)). T_INF gives
-# ta(3600) = 25.9 C; TAU_S was tuned so that the project's comfort engine
-# (comfort.evaluate.evaluate, clo 1.0, met 1.1, whole-body weighting, tr from the probe's eqs. 7-8)
-# puts PMV 0 at 3060 s. A plain ISO 7730 Annex D PMV of the thermocouple mean with ISO 7726 tr
-# (A = 0.6) puts it about 60 s earlier; see tests/test_cfd_example.py.
-TAU_S = 4330.0
-T_INF_C = T0_C + (25.9 - T0_C) / (1.0 - math.exp(-FREEZE_END_S / TAU_S))
-# The operative temperature trails the air: to = ta - OP_LAG0 - OP_LAG * (1 - exp(-t / OP_TAU)).
-OP_LAG0 = 0.1  # paper: operative 5.4 C vs air 5.5 C during flow development
-OP_LAG = 0.3
-OP_TAU = 600.0
+
+# The measurement this example is compared with: the virtual manikin (the firmware with its
+# simulated ThermoCab), recorded with
+#   tcm record --port "sim://heatup?speed=max" --out meas.tdms --duration 3600 --no-live --clo 1.0 --met 1.1
+# Its mean air temperature over the 8 anemometer probes at 3600 s is 29.38 C and its PMV reaches 0
+# at 3015 s. The paper gives only the difference at 3600 s: the simulation 0.9 K higher.
+MEASURED_TA_3600_C = 29.38
+TA_PROBES_3600_C = MEASURED_TA_3600_C + 0.9  # simulated mean probe air temperature at 3600 s
+
+# Humidity: the inlet air keeps its absolute humidity, so the vapour pressure is constant and the
+# relative humidity falls as the air warms. It starts at 50.4 % at 5.5 C (paper: 50.4 % mean over
+# the flow development in the simulation). Saturation pressure: Magnus, WMO-No. 8 (2008), Annex 4.B,
+# the form of comfort.air.saturation_vapour_pressure and of the simulated ThermoCab.
+RH0_PCT = 50.4
+
+
+def saturation_vapour_pressure(t_c: float) -> float:
+    """Saturation vapour pressure over water in Pa at t_c in C (Magnus)."""
+    return 611.2 * math.exp(17.62 * t_c / (243.12 + t_c))
+
+
+VAPOUR_PRESSURE_PA = RH0_PCT / 100.0 * saturation_vapour_pressure(T0_C)
+
+# Temperatures. The inlet ramps linearly for RAMP_S and then holds (paper: to 30 C over 60 minutes).
+# The mean air temperature (the thermocouple mean) is that ramp through a first-order lag of AIR_TAU_S;
+# the operative temperature (the ellipsoid's node mean) is the air through a further first-order lag
+# of OP_TAU_S (in the simulation the surface temperatures come from the thermal solver, updated every
+# coupling interval), OP_OFFSET_K below the air from the start (paper: operative 5.4 C, fluid 5.5 C).
+# The anemometer probes read AN_OFFSET0_K + AN_OFFSET_K * heat above the thermocouple mean and the
+# hygrometer HY_OFFSET0_K + HY_OFFSET_K * heat (heat: 0 at the start, 1 at 3600 s), as the measurement's
+# probes do. The ramp rate gives TA_PROBES_3600_C; OP_TAU_S was tuned so that the project's comfort
+# engine (comfort.evaluate.evaluate, clo 1.0, met 1.1, whole-body weighting, tr from the probe's
+# eqs. 7-8, as `tcm replay` uses it) puts PMV 0 at 3060 s (paper: 3060 s in the simulation). A plain
+# ISO 7730 Annex D PMV of the thermocouple mean with ISO 7726 tr (A = 0.6) puts it about 15 s earlier; see
+# tests/test_cfd_example.py.
+RAMP_S = 3600.0
+AIR_TAU_S = 300.0
+OP_TAU_S = 180.0
+OP_OFFSET_K = 0.1
+AN_OFFSET0_K = 0.05
+AN_OFFSET_K = 0.45
+HY_OFFSET0_K = 0.0
+HY_OFFSET_K = 0.55
+TA_3600_C = TA_PROBES_3600_C - AN_OFFSET0_K - AN_OFFSET_K  # thermocouple mean at 3600 s
+
+
+def _lag1(t: float, tau: float) -> float:
+    """Response of a first-order lag (time constant tau) to a unit ramp starting at 0."""
+    return 0.0 if t <= 0 else t - tau * (1.0 - math.exp(-t / tau))
+
+
+def _lag2(t: float, tau1: float, tau2: float) -> float:
+    """Response of two first-order lags in series (tau1 != tau2) to a unit ramp starting at 0."""
+    if t <= 0:
+        return 0.0
+    return t - (tau1 + tau2) + (tau1 ** 2 * math.exp(-t / tau1) - tau2 ** 2 * math.exp(-t / tau2)) / (tau1 - tau2)
+
+
+def _ramp_held(response, t: float) -> float:
+    """A unit-rate ramp held after RAMP_S: ramp(t) - ramp(t - RAMP_S), through ``response``."""
+    return response(t) - response(t - RAMP_S)
+
+
+RAMP_RATE = (TA_3600_C - T0_C) / _ramp_held(lambda x: _lag1(x, AIR_TAU_S), FREEZE_END_S)  # K/s
 
 
 def mean_air_temperature(t: float) -> float:
-    """The synthetic mean air temperature in C at time t in s."""
-    return T0_C + (T_INF_C - T0_C) * (1.0 - math.exp(-t / TAU_S))
+    """The synthetic mean air temperature (thermocouple mean) in C at time t in s."""
+    return T0_C + RAMP_RATE * _ramp_held(lambda x: _lag1(x, AIR_TAU_S), t)
 
 
 def operative_temperature(t: float) -> float:
     """The synthetic operative temperature (mean of the ellipsoid nodes) in C."""
-    return mean_air_temperature(t) - OP_LAG0 - OP_LAG * (1.0 - math.exp(-t / OP_TAU))
+    return T0_C - OP_OFFSET_K + RAMP_RATE * _ramp_held(lambda x: _lag2(x, AIR_TAU_S, OP_TAU_S), t)
+
+
+def heat_fraction(t: float) -> float:
+    """Fraction of the heat-up reached at t (0 at the start, 1 at 3600 s)."""
+    return (mean_air_temperature(t) - T0_C) / (TA_3600_C - T0_C)
+
+
+def probe_air_temperature(t: float) -> float:
+    """The synthetic mean air temperature over the anemometer probes in C."""
+    return mean_air_temperature(t) + AN_OFFSET0_K + AN_OFFSET_K * heat_fraction(t)
+
+
+def hygrometer_temperature(t: float) -> float:
+    """The synthetic air temperature at the hygrometer (chest height) in C, without noise."""
+    return mean_air_temperature(t) + HY_OFFSET0_K + HY_OFFSET_K * heat_fraction(t)
+
+
+def relative_humidity(t_c: float) -> float:
+    """Relative humidity in % of the constant vapour pressure at air temperature t_c."""
+    return 100.0 * VAPOUR_PRESSURE_PA / saturation_vapour_pressure(t_c)
 
 
 def _standardise(xs, mean, sigma):
@@ -166,37 +239,32 @@ class _Model:
         m = sum(xs) / n
         return [x - m for x in xs]
 
-    def heat(self, t):
-        """Fraction of the heat-up reached at t (0 at start, 1 at 3600 s)."""
-        return (mean_air_temperature(t) - T0_C) / (25.9 - T0_C)
-
     def anemometer_temps(self, t):
-        ta = mean_air_temperature(t)
-        h = self.heat(t)
+        ta = probe_air_temperature(t)
+        h = heat_fraction(t)
         noise = self.noise(len(self.an_off), 0.04)
-        return [ta + 0.05 + o * h + e for o, e in zip(self.an_off, noise)]
+        return [ta + o * h + e for o, e in zip(self.an_off, noise)]
 
     def thermocouple_temps(self, t):
         ta = mean_air_temperature(t)
-        h = self.heat(t)
+        h = heat_fraction(t)
         noise = self.noise(len(self.tc_off), 0.05)
         return [ta + o * h + e for o, e in zip(self.tc_off, noise)]
 
     def node_temps(self, t):
         to = operative_temperature(t)
-        h = self.heat(t)
+        h = heat_fraction(t)
         # The nodes facing the heated rear wall (190 W foil) run warmer; zero mean over nodes.
         raw = [0.8 * h * nx for nx in self.node_nx]
         m = sum(raw) / len(raw)
         noise = self.noise(len(raw), 0.02)
         return [to + x - m + e for x, e in zip(raw, noise)]
 
-    def hygrometer_temp(self, t):
-        """Air temperature at the hygrometer (chest height)."""
-        return mean_air_temperature(t) + 0.2 * self.heat(t) + self.rng.gauss(0, 0.05)
-
-    def humidity(self, t):
-        return RH_MEAN - 0.8 * math.sin(2 * math.pi * t / 2400.0) + self.rng.gauss(0, 0.25)
+    def hygrometer(self, t):
+        """(relative humidity %, air temperature C) at the hygrometer: the humidity is that of the
+        constant vapour pressure at the reported air temperature, so the pair holds it exactly."""
+        ta = hygrometer_temperature(t) + self.rng.gauss(0, 0.05)
+        return relative_humidity(ta), ta
 
 
 def _times(t0, t1, dt):
@@ -228,8 +296,13 @@ def write_export(out: Path, seed: int = SEED, flow_dt: float = FLOW_DT_S, flow_s
         fh.write("# synthetic: yes - %s (seed %d)\n" % (LABEL, seed))
         fh.write("# coupling_interval_s: %g\n" % coupling)
         fh.write("# frozen_velocity: mean over the last %g s of the flow development\n" % FREEZE_AVERAGE_S)
-        fh.write("# reference_measured_mean_air_temperature_3600s_C: %.1f (assumed; the paper gives"
-                 " only the 0.9 K difference)\n" % MEASURED_TA_3600_C)
+        fh.write("# reference_measured_mean_air_temperature_3600s_C: %.2f (mean over the anemometer probes of the"
+                 " virtual manikin, tcm record --port sim://heatup?speed=max --duration 3600 --clo 1.0 --met 1.1;"
+                 " the paper gives only the 0.9 K difference)\n" % MEASURED_TA_3600_C)
+        fh.write("# simulated_mean_air_temperature_3600s_C: %.2f (mean over the anemometer probes)\n"
+                 % TA_PROBES_3600_C)
+        fh.write("# humidity: constant vapour pressure %.1f Pa (%.1f %% at %.1f C)\n"
+                 % (VAPOUR_PRESSURE_PA, RH0_PCT, T0_C))
         fh.write("# comfort_inputs: clo 1.0, met 1.1\n")
         fh.write("phase,kind,t_start [s],t_end [s],directory\n")
         fh.write("1,%s,0,%g,%s\n" % (fmt.KIND_FLOW, flow_end, p1))
@@ -252,7 +325,8 @@ def write_export(out: Path, seed: int = SEED, flow_dt: float = FLOW_DT_S, flow_s
                      el_cols)
         for i, t in enumerate(times):
             tc.row(t, [_fmt(x, 3) for x in model.thermocouple_temps(t)])
-            hu.row(t, [_fmt(model.humidity(t), 2), _fmt(model.hygrometer_temp(t), 3)])
+            rh, ta_hy = model.hygrometer(t)
+            hu.row(t, [_fmt(rh, 2), _fmt(ta_hy, 3)])
             el.row(t, [_fmt(x + fmt.KELVIN_OFFSET, 4) for x in model.node_temps(t)])
             if progress is not None and i % 10000 == 0:
                 progress(d.name, i, len(times))
@@ -396,11 +470,31 @@ Format: `docs/cfd-export.md`. Contents:
 | 1 | flow_development | 0-10 s | 0.1 s (temperatures, humidity: 1 s) | velocity mean and sigma per probe = Table 2, simulation columns |
 | 2 | velocity_freeze | 10-3600 s | 20 s (coupling interval) | velocities frozen at the mean of the last second of phase 1; temperatures rise from 5.5 C |
 
-Design targets (checked by `tests/test_cfd_example.py`): PMV (clo 1.0, met 1.1, as the project's
-`comfort` engine computes it) at -3 while the temperatures are below 6 C, crossing 0 near 3060 s
-(paper: 3060 s in the simulation, 2984 s in the experiment); mean air temperature at 3600 s
-25.9 C, 0.9 K above an assumed measured 25.0 C (the paper gives only the difference); relative
-humidity about 50 %; operative temperature 0.1 K below the air at the start (paper: 5.4 C operative).
+Design targets (checked by `tests/test_cfd_example.py`), for the comparison with the virtual
+manikin (the firmware with its simulated ThermoCab) that stands in for the paper's experiment:
+
+    .venv/bin/tcm record --port "sim://heatup?speed=max" --out /tmp/meas.tdms --duration 3600 --no-live --clo 1.0 --met 1.1
+    .venv/bin/tcm replay examples/thermocab-heatup-cfd --out /tmp/sim.tdms --force
+    .venv/bin/tcm compare /tmp/meas.tdms /tmp/sim.tdms --out /tmp/cmp --force
+
+| quantity | this export | virtual manikin | paper (sim / meas) |
+|---|---|---|---|
+| mean air temperature over the 8 anemometer probes at 3600 s | 30.28 C | 29.38 C | 0.9 K higher in the simulation |
+| PMV 0 reached (clo 1.0, met 1.1, the project's `comfort` engine) | 3060 s (first 20 s sample; 3052 s interpolated) | 3015 s | 3060 s / 2984 s |
+| PMV while air and surfaces are below 6 C | -3 | -3 | -3 / -3 |
+| operative temperature, mean over the first 10 s | 5.4 C | 5.0 C | 5.4 C / 5.4 C |
+| relative humidity, mean over the first 10 s | 50.4 % | 52.3 % | 50.4 % / 52.3 % |
+| relative humidity at 3600 s | 10.5 % | 11.0 % | - |
+
+The air keeps its absolute humidity (no humidification during the heat-up), so the vapour
+pressure is constant (50.4 % at 5.5 C, Magnus formula) and the relative humidity falls as the air
+warms, as in the virtual manikin. The air temperature follows the inlet ramp through a first-order
+lag of 300 s; the operative temperature (the ellipsoid's node mean) follows the air through a
+further 180 s lag (the thermal solver's surface temperatures), which puts PMV 0 at 3060 s although
+the air ends 0.9 K warmer than measured. With this `tcm compare` gives a humidity RMSE of about
+0.9 %, an operative-temperature difference of about -0.7 K (mean over the run) and a PMV RMSE of
+about 0.1. The 29.38 C and 3015 s are numbers of that recording, written into the generator
+(`MEASURED_TA_3600_C`) and the manifest; the tests do not run the firmware.
 
 Also here: `manikin-sensors.bdf`, a synthetic Nastran model of the sensor nodes (GRID cards in
 small, large and free field format, docs/probes.md), and `probes.csv`, the probe table that
