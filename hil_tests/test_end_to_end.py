@@ -89,7 +89,7 @@ def test_pmv_rises_from_minus_3_towards_neutral(heatup):
     the model itself is below -3 there), then rising (5-minute means never fall by more than 0.02),
     reaching neutral (first 1-minute mean >= 0) within 150 s of the paper's 2984 s."""
     c = heatup.rec[layout.COMFORT]
-    t, pmv, model, ta = c.time, c["PMV"], c["PMV model"], c["Air temperature"]
+    pmv, model, ta = c["PMV"], c["PMV model"], c["Air temperature"]
     ok = np.isfinite(pmv)
     assert ok[60:].all()
     cold = ok & (ta < 6.0)

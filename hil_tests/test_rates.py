@@ -37,7 +37,6 @@ def run_10hz():
     with running("sim://steady") as s:
         s.handshake()
         s.start()
-        t0 = None
         s.run_to(1)
         t0 = s.stream.samples(SLOW).t_s[0]
         s.run_to(t0 + TEN_MINUTES_S + 1, timeout_s=90)
@@ -199,7 +198,7 @@ def test_late_cycles_are_skipped_and_counted_as_overruns(sim):
 
 def test_real_time_speed_keeps_device_time_with_the_wall_clock(sim):
     """speed=1 (the sim:// default for other programs): device time runs with the wall clock
-    (5 %); fast samples sit on their 100 ms grid, late by the OS's scheduling only (median below
+    (5 %, plus two periods for the window's ends); fast samples sit on their 100 ms grid, late by the OS's scheduling only (median below
     2 ms, 90 % below 20 ms on this shared 2-core machine), and the lateness does not grow (no
     drift). Overruns are not required to be zero here: a busy machine may stall a cycle."""
     s = sim("sim://steady?speed=1")
