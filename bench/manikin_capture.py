@@ -25,8 +25,8 @@ def handshake_frames(encoder):
     table = channel_table()
     n_fast = sum(1 for row in table if row[1] == M.GROUP_FAST)
     frames = [encoder.frame_bytes(C.T_HELLO, ["bench-0001", "bench", 1, 0, "bench", len(table), 2])]
-    frames.append(encoder.frame_bytes(C.T_GROUP, [M.GROUP_FAST, "fast", FAST_HZ * 1000, n_fast]))
-    frames.append(encoder.frame_bytes(C.T_GROUP, [M.GROUP_SLOW, "slow", SLOW_HZ * 1000, len(table) - n_fast]))
+    frames.append(encoder.frame_bytes(C.T_GROUP, [M.GROUP_FAST, "fast", 1_000_000 // FAST_HZ, n_fast]))
+    frames.append(encoder.frame_bytes(C.T_GROUP, [M.GROUP_SLOW, "slow", 1_000_000 // SLOW_HZ, len(table) - n_fast]))
     frames += [encoder.frame_bytes(C.T_CHANNEL, list(row)) for row in table]
     frames.append(encoder.frame_bytes(C.T_ACK, [C.T_HELLO_REQ, 0]))
     frames.append(encoder.frame_bytes(C.T_ACK, [C.T_START, 1]))

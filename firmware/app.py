@@ -184,7 +184,7 @@ class App:
         return 0
 
     def _send_group(self, g):
-        self.link.send(C.T_GROUP, (g.gid, g.name, g.rate_mhz, g.count))
+        self.link.send(C.T_GROUP, (g.gid, g.name, period_us(g.rate_mhz), g.count))
 
     def _cmd_start(self, m):
         if not self.streaming:

@@ -81,7 +81,7 @@ def test_set_rate_while_streaming_is_acknowledged_announced_and_applied(streamin
     ans = s.command(C.T_SET_RATE, (group, rate_mhz))
     assert ans.type == C.T_ACK
     announced = [m for m in s.stream.of_type(C.T_GROUP) if m.seq < ans.seq][-1].fields
-    assert (announced["group"], announced["rate_mhz"]) == (group, rate_mhz)
+    assert (announced["group"], announced["period_us"]) == (group, period_us)
     _then(s, 10)
     new = s.stream.samples(group).where(s.stream.samples(group).seq > ans.seq)
     assert len(new) >= 10

@@ -93,7 +93,8 @@ def test_channel_table_is_the_firmware_default_configuration(conversation, firmw
     assert [(c[3], c[6]) for c in table if c[7] == manikin.S_BAROMETER] == \
         [(cfg["barometer"]["name"], cfg["barometer"]["location"])]
     groups = {m.fields["group"]: m.fields for m in s.stream.of_type(C.T_GROUP)}
-    assert [groups[g]["rate_mhz"] for g in (FAST, SLOW)] == cfg["rates_mhz"] == list(manikin.DEFAULT_RATE_MHZ)
+    assert cfg["rates_mhz"] == list(manikin.DEFAULT_RATE_MHZ)
+    assert [groups[g]["period_us"] for g in (FAST, SLOW)] == [10**9 // r for r in manikin.DEFAULT_RATE_MHZ]
     assert [groups[g]["name"] for g in (FAST, SLOW)] == list(manikin.GROUP_NAMES)
     assert [groups[g]["n_channels"] for g in (FAST, SLOW)] == \
         [sum(1 for c in table if c[1] == g) for g in (FAST, SLOW)]
@@ -159,8 +160,8 @@ def test_channel_table_follows_a_configuration_file(sim, tmp_path):
     assert [(c[3], c[6]) for c in table if c[7] == manikin.S_THERMOCOUPLE] == sites
     assert not [c for c in table if c[7] == manikin.S_BAROMETER]
     assert hello["n_channels"] == len(table) == 2 * 6 + 30 + 3
-    rates = {m.fields["group"]: m.fields["rate_mhz"] for m in s.stream.of_type(C.T_GROUP)}
-    assert rates == {FAST: 20000, SLOW: 2000}
+    periods = {m.fields["group"]: m.fields["period_us"] for m in s.stream.of_type(C.T_GROUP)}
+    assert periods == {FAST: 50_000, SLOW: 500_000}
     s.start()
     s.run_to(10)
     assert (np.diff(s.stream.samples(FAST).t_us) == 50_000).all()

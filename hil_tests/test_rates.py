@@ -102,7 +102,7 @@ def test_set_rate_20hz_before_start_is_announced_and_kept(run_20hz):
     600 s, each within 10 us of its 50 ms grid, while the slow group stays at 1 Hz."""
     s, t0 = run_20hz
     groups = [m.fields for m in s.stream.of_type(C.T_GROUP) if m.fields["group"] == FAST]
-    assert groups[-1]["rate_mhz"] == 20_000
+    assert groups[-1]["period_us"] == 50_000
     fast = _window(s.stream.samples(FAST), t0)
     assert len(fast) == 20 * TEN_MINUTES_S
     _grid_check(fast.t_us, 50_000)

@@ -197,7 +197,7 @@ class Recorder:
             elif event.type == C.T_LOG:
                 self.session.logs.append((event.fields["level"], event.fields["text"]))
             elif event.type == C.T_GROUP:
-                self.assembler.set_rate(event.fields["group"], event.fields["rate_mhz"] / 1000.0)
+                self.assembler.set_rate(event.fields["group"], 1e6 / event.fields["period_us"])
             elif event.type == C.T_HELLO:
                 self._restarted()
             elif event.type == C.T_END:

@@ -133,7 +133,7 @@ class Session:
                                       f"{f['protocol_major']}.{f['protocol_minor']}")
                     n_channels, n_groups = f["n_channels"], f["n_groups"]
                 elif info is not None and event.type == C.T_GROUP:
-                    info.groups[f["group"]] = GroupInfo(f["group"], f["name"], f["rate_mhz"] / 1000.0,
+                    info.groups[f["group"]] = GroupInfo(f["group"], f["name"], 1e6 / f["period_us"],
                                                         f["n_channels"])
                 elif info is not None and event.type == C.T_CHANNEL:
                     info.channels.append(ChannelInfo(

@@ -26,7 +26,7 @@ MESSAGES = (
     (T_ACK, "ACK", (("cmd_type", "B"), ("cmd_seq", "H"))),
     (T_NAK, "NAK", (("cmd_type", "B"), ("cmd_seq", "H"), ("reason", "B"))),
     (T_GROUP, "GROUP", (
-        ("group", "B"), ("name", "s"), ("rate_mhz", "I"), ("n_channels", "B"))),
+        ("group", "B"), ("name", "s"), ("period_us", "I"), ("n_channels", "B"))),
     (T_END, "END", (("reason", "s"),)),
     (T_HELLO_REQ, "HELLO_REQ", ()),
     (T_START, "START", ()),

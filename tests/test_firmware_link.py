@@ -28,8 +28,8 @@ def test_boot_hello_then_full_identity_on_request(dev):
     assert kinds[0] == C.T_HELLO and kinds[1:3] == [C.T_GROUP, C.T_GROUP]
     assert kinds[3:-1] == [C.T_CHANNEL] * 52 and kinds[-1] == C.T_ACK
     groups = [m.fields for m in msgs if m.type == C.T_GROUP]
-    assert groups == [{"group": 0, "name": "fast", "rate_mhz": 10000, "n_channels": 16},
-                      {"group": 1, "name": "slow", "rate_mhz": 1000, "n_channels": 36}]
+    assert groups == [{"group": 0, "name": "fast", "period_us": 100000, "n_channels": 16},
+                      {"group": 1, "name": "slow", "period_us": 1000000, "n_channels": 36}]
     assert [m.seq for m in msgs] == list(range(1, len(msgs) + 1))
 
 
@@ -101,7 +101,7 @@ def test_set_rate(dev):
     seq = dev.send(C.T_SET_RATE, (0, 20000))
     msgs = dev.until(lambda m: m.type in (C.T_ACK, C.T_NAK))
     assert msgs[-1].type == C.T_ACK and msgs[-1].fields["cmd_seq"] == seq
-    assert msgs[0].type == C.T_GROUP and msgs[0].fields["rate_mhz"] == 20000
+    assert msgs[0].type == C.T_GROUP and msgs[0].fields["period_us"] == 50000
     for bad in ((0, 20001), (1, 2001), (1, 0), (2, 1000)):
         seq = dev.send(C.T_SET_RATE, bad)
         nak = dev.until(lambda m: m.type in (C.T_ACK, C.T_NAK))[-1]

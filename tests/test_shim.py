@@ -113,8 +113,8 @@ def test_hello_on_start_and_identity(shim):
     hello = msgs[0].fields
     assert hello["n_channels"] == 51 and hello["n_groups"] == 2
     groups = [m.fields for m in msgs[1:3]]
-    assert groups == [{"group": 0, "name": "fast", "rate_mhz": 10000, "n_channels": 16},
-                      {"group": 1, "name": "slow", "rate_mhz": 1000, "n_channels": 35}]
+    assert groups == [{"group": 0, "name": "fast", "period_us": 100000, "n_channels": 16},
+                      {"group": 1, "name": "slow", "period_us": 1000000, "n_channels": 35}]
     chans = [m.fields for m in msgs[3:-1]]
     assert [c["index"] for c in chans] == list(range(51))
     fast = [c for c in chans if c["group"] == 0]
@@ -144,9 +144,9 @@ def test_full_replay_matches_export(shim):
     times = [m.t_us for m in msgs]
     assert times == sorted(times)
     # host/assembler.py: a new rate is announced by GROUP before the group's first sample of the
-    # velocity-freeze phase (20 s coupling interval = 50 mHz), one per group.
+    # velocity-freeze phase (20 s coupling interval = 20,000,000 us), one per group.
     groups = [(i, m) for i, m in enumerate(msgs) if m.type == C.T_GROUP]
-    assert [(m.fields["group"], m.fields["rate_mhz"]) for _, m in groups] == [(0, 50), (1, 50)]
+    assert [(m.fields["group"], m.fields["period_us"]) for _, m in groups] == [(0, 20_000_000), (1, 20_000_000)]
     for i, m in groups:
         nxt = next(x for x in msgs[i + 1:] if x.type == C.T_SAMPLES and x.fields["group"] == m.fields["group"])
         assert nxt.t_us == 20_000_000 and m.t_us <= nxt.t_us
@@ -205,7 +205,7 @@ def test_identity_mid_stream_reports_current_rates(shim):
     shim.read_until(lambda m: m.type == C.T_ACK and m.fields["cmd_type"] == C.T_STOP)
     shim.send(C.T_HELLO_REQ)
     got = shim.read_until(lambda m: m.type == C.T_ACK and m.fields["cmd_type"] == C.T_HELLO_REQ)
-    assert [m.fields["rate_mhz"] for m in got if m.type == C.T_GROUP][-2:] == [50, 50]
+    assert [m.fields["period_us"] for m in got if m.type == C.T_GROUP][-2:] == [20_000_000, 20_000_000]
 
 
 def test_set_rate_ping_unknown_and_bad_frames(shim):

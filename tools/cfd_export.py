@@ -530,11 +530,11 @@ class CfdExport:
         return summary
 
 
-def rate_mhz(dt: float) -> int:
-    """A sample interval in s as a GROUP rate in milli-hertz (at least 1)."""
+def period_us(dt: float) -> int:
+    """A sample interval in s as a GROUP period in whole microseconds (0 for none)."""
     if not dt > 0:
         return 0
-    return max(1, int(round(1000.0 / dt)))
+    return max(1, int(round(dt * 1e6)))
 
 
 def describe(summary: Summary) -> str:

@@ -44,7 +44,7 @@ import sys
 import time
 
 from protocol import codec, constants as C, manikin
-from tools.cfd_export import NAN_POLICIES, CfdExport, ExportError, FastRow, rate_mhz
+from tools.cfd_export import NAN_POLICIES, CfdExport, ExportError, FastRow, period_us
 
 DEVICE_ID = "cfd-shim"
 FIRMWARE_VERSION = "tools.cfd_shim 1"
@@ -87,14 +87,14 @@ class HostGone(Exception):
 
 
 class Shim:
-    """The virtual manikin. ``rates_mhz`` are announced in GROUP; ``events`` is an iterator of
-    FastRow/SlowRow records in time order."""
+    """The virtual manikin. ``periods_us`` (fast, slow) are announced in GROUP; ``events`` is an
+    iterator of FastRow/SlowRow records in time order."""
 
-    def __init__(self, events, rates_mhz, in_fd=0, out_fd=1, speed=None, log=None, case="",
-                 phase_rates=None):
+    def __init__(self, events, periods_us, in_fd=0, out_fd=1, speed=None, log=None, case="",
+                 phase_periods=None):
         self.events = events
-        self.rates_mhz = list(rates_mhz)
-        self.phase_rates = phase_rates or {}  # phase index -> (fast mHz, slow mHz), 0 = unknown
+        self.periods_us = list(periods_us)
+        self.phase_periods = phase_periods or {}  # phase index -> (fast us, slow us), 0 = unknown
         self._group_phase = [None, None]
         self.in_fd = in_fd
         self.out_fd = out_fd
@@ -153,7 +153,7 @@ class Shim:
         self.hello()
         for g, name in enumerate(manikin.GROUP_NAMES):
             n = sum(1 for c in CHANNELS if c[0] == g)
-            self._emit(C.T_GROUP, (g, name, self.rates_mhz[g], n))
+            self._emit(C.T_GROUP, (g, name, self.periods_us[g], n))
         for index, (g, slot, name, q, unit, loc, sensor) in enumerate(CHANNELS):
             self._emit(C.T_CHANNEL, (index, g, slot, name, q, unit, loc, sensor))
 
@@ -166,11 +166,11 @@ class Shim:
     def _announce_phase(self, group, phase):
         """A new phase for this group: send GROUP if its rate differs from the announced one."""
         self._group_phase[group] = phase.index
-        rate = self.phase_rates.get(phase.index, (0, 0))[group]
-        if rate and rate != self.rates_mhz[group]:
-            self.rates_mhz[group] = rate
+        period = self.phase_periods.get(phase.index, (0, 0))[group]
+        if period and period != self.periods_us[group]:
+            self.periods_us[group] = period
             n = sum(1 for c in CHANNELS if c[0] == group)
-            self._emit(C.T_GROUP, (group, manikin.GROUP_NAMES[group], rate, n))
+            self._emit(C.T_GROUP, (group, manikin.GROUP_NAMES[group], period, n))
 
     def _samples(self, ev):
         t_us = int(round(ev.t * 1e6))
@@ -240,14 +240,14 @@ class Shim:
             self._ack(msg)
         elif t == C.T_SET_RATE:
             group, rate = msg.fields["group"], msg.fields["rate_mhz"]
-            if group >= len(self.rates_mhz):
+            if group >= len(self.periods_us):
                 self._nak(t, msg.seq, C.NAK_OUT_OF_RANGE)
-            elif rate == self.rates_mhz[group]:
+            elif rate and 1_000_000_000 // rate == self.periods_us[group]:
                 self._ack(msg)
             else:
                 self._nak(t, msg.seq, C.NAK_OUT_OF_RANGE)
-                self._emit(C.T_LOG, (C.LOG_WARNING, "group %d rate is fixed by the CFD export at %d mHz"
-                                     % (group, self.rates_mhz[group])))
+                self._emit(C.T_LOG, (C.LOG_WARNING, "group %d rate is fixed by the CFD export (period %d us)"
+                                     % (group, self.periods_us[group])))
         else:  # a device-to-host type sent to the device
             self._nak(t, msg.seq, C.NAK_UNKNOWN_TYPE)
 
@@ -400,25 +400,25 @@ def main(argv=None) -> int:
             log("%s: %d phases, %d fast + %d slow rows, %.3f s" % (
                 args.directory, len(summary.phases), summary.fast_rows, summary.slow_rows, summary.t_end))
         probe = CfdExport(args.directory, nan=args.nan, warn=lambda text: None)
-        phase_rates = {}
+        phase_periods = {}
         for phase in probe.manifest.phases:
             steps = probe.time_steps(phase)
-            phase_rates[phase.index] = tuple(rate_mhz(dt) for dt in steps)
+            phase_periods[phase.index] = tuple(period_us(dt) for dt in steps)
             for g, dt in enumerate(steps):
-                mhz = phase_rates[phase.index][g]
-                if mhz and abs(1000.0 / mhz - dt) > 1e-6 * dt:
-                    log("warning: phase %d %s step %g s is not a whole number of mHz; announced as %d mHz"
-                        % (phase.index, manikin.GROUP_NAMES[g], dt, mhz))
+                period = phase_periods[phase.index][g]
+                if period and abs(period * 1e-6 - dt) > 1e-6 * dt:
+                    log("warning: phase %d %s step %g s is not a whole number of microseconds; announced as %d us"
+                        % (phase.index, manikin.GROUP_NAMES[g], dt, period))
         export = CfdExport(args.directory, nan=args.nan, warn=warn if args.no_check else (lambda text: None))
         events = export.events()
     except ExportError as exc:
         log("error: %s" % exc)
         return 2
-    first = phase_rates[1]
-    rates = (first[0] or manikin.DEFAULT_RATE_MHZ[0], first[1] or manikin.DEFAULT_RATE_MHZ[1])
+    first = phase_periods[1]
+    periods = tuple(first[g] or 1_000_000_000 // manikin.DEFAULT_RATE_MHZ[g] for g in range(2))
     restore = _set_raw([0, 1])
-    shim = Shim(events, rates, speed=args.speed, log=log, case=export.manifest.meta.get("case", ""),
-                phase_rates=phase_rates)
+    shim = Shim(events, periods, speed=args.speed, log=log, case=export.manifest.meta.get("case", ""),
+                phase_periods=phase_periods)
     try:
         shim.run()
     except ExportError as exc:  # only with --no-check: a bad row met while streaming

@@ -52,7 +52,7 @@ FLOW_END_S = 10.0
 FLOW_DT_S = 0.1
 FLOW_SLOW_DT_S = 1.0
 FREEZE_END_S = 3600.0
-COUPLING_S = 20.0  # 50 mHz: a rate the protocol's whole-mHz GROUP field holds exactly
+COUPLING_S = 20.0  # the CFD/thermal coupling interval of the velocity-freeze phase, s
 FREEZE_AVERAGE_S = 1.0  # the frozen field is the mean of the last second of flow development
 
 # The measurement this example is compared with: the virtual manikin (the firmware with its

@@ -14,7 +14,7 @@ from protocol import constants as C  # noqa: E402
 
 MESSAGE_CASES = [
     ("hello", C.T_HELLO, 0, 0, 0, ["TCM-0001", "1.0.0", 1, 0, "pico", 42, 2]),
-    ("group_fast", C.T_GROUP, 1, 0, 10, [0, "fast", 10000, 16]),
+    ("group_fast", C.T_GROUP, 1, 0, 10, [0, "fast", 100000, 16]),
     ("channel_velocity", C.T_CHANNEL, 2, 0, 20, [0, 0, 0, "Forehead", "velocity", "m/s", "head", "anemometer"]),
     ("channel_unicode", C.T_CHANNEL, 3, 0, 30, [40, 1, 34, "Stirn \u00b0", "air_temperature", "C", "head", "thermocouple"]),
     ("samples_fast", C.T_SAMPLES, 4, 0, 100000, [0, 4, [0.25, -1.5, 22.125, 0.0], [0, 1, 2, 3]]),
