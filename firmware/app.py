@@ -68,10 +68,7 @@ class App:
         clock = self.clock
         board = self.board
         self.send_hello()
-        for e in self.config_errors:
-            self.log(C.LOG_ERROR, e)
-        for e in self.acq.errors:
-            self.log(C.LOG_WARNING, e)
+        self._send_setup_logs()
         scheds = self.scheds
         n = len(self.groups)
         while True:
@@ -181,7 +178,15 @@ class App:
             self._send_group(g)
         for ch in self.acq.channels:
             self.link.send(C.T_CHANNEL, ch)
+        self._send_setup_logs()  # again: the host's port flush may have lost the boot-time ones
         return 0
+
+    def _send_setup_logs(self):
+        """LOG the problems found while setting up: configuration errors, missing sensors."""
+        for e in self.config_errors:
+            self.log(C.LOG_ERROR, e)
+        for e in self.acq.errors:
+            self.log(C.LOG_WARNING, e)
 
     def _send_group(self, g):
         self.link.send(C.T_GROUP, (g.gid, g.name, period_us(g.rate_mhz), g.count))

@@ -274,6 +274,10 @@ class Recorder:
         self.live.pmv, self.live.ppd = float(block.pmv[-1]), float(block.ppd[-1])
         self.live.dr_pct = block.dr_pct[-1]
 
+    def device_log(self) -> list:
+        """The device's LOG texts (and the host's notes on it), each once, in order."""
+        return list(dict.fromkeys(text for _, text in self.session.logs))
+
     def _refresh_display(self, now: float) -> None:
         counts = self.session.reader.counts
         since, frames = self._frames_at
@@ -295,4 +299,5 @@ class Recorder:
             "device_restarts": self.session.restarts, "recorded_s": self.live.t_s,
             "device_time_origin_us": self.assembler.first_origin_us or 0,
             "ambient_pressure_pa": self._pressure_pa if self._pressure_pa is not None else DEFAULT_PRESSURE_PA,
+            "device_log": "\n".join(self.device_log()),
         })

@@ -148,32 +148,41 @@ class Session:
         return None
 
     def command(self, msg_type: int, values: tuple = ()) -> None:
-        """Send a command and wait for its ACK; events arriving meanwhile are kept for later."""
-        seq = self.send(msg_type, values)
+        """Send a command and wait for its ACK, sending it again if the answer was lost on the link
+        (the device's commands are idempotent); events arriving meanwhile are kept for later."""
         if not self.port.answers_commands:
+            self.send(msg_type, values)
             return
+        for _ in range(self.HANDSHAKE_ATTEMPTS):
+            if self._await_answer(self.send(msg_type, values), msg_type):
+                return
+        raise RunFailed(f"{self.port.name}: no answer to {messages.type_name(msg_type)}")
+
+    def _await_answer(self, seq: int, msg_type: int) -> bool:
         deadline = time.monotonic() + self.ANSWER_TIMEOUT_S
         kept = []
-        while time.monotonic() < deadline:
-            data = self.port.read()
-            if not data:
-                continue
-            if self.raw is not None:
-                self.raw.write(data)
-            events = self.reader.feed(data)
-            for i, event in enumerate(events):
-                if isinstance(event, codec.Message) and event.type in (C.T_ACK, C.T_NAK) \
-                        and event.fields is not None and event.fields["cmd_seq"] == seq:
-                    self._backlog = kept + events[:i] + events[i + 1:] + self._backlog
-                    if event.type == C.T_NAK:
-                        reason = event.fields["reason"]
-                        name = C.NAK_NAMES[reason] if reason < len(C.NAK_NAMES) else str(reason)
-                        raise RunFailed(f"{self.port.name}: the device refused "
-                                        f"{messages.type_name(msg_type)} ({name})")
-                    return
-            kept.extend(events)
-        self._backlog = kept + self._backlog
-        raise RunFailed(f"{self.port.name}: no answer to {messages.type_name(msg_type)}")
+        try:
+            while time.monotonic() < deadline:
+                data = self.port.read()
+                if not data:
+                    continue
+                if self.raw is not None:
+                    self.raw.write(data)
+                events = self.reader.feed(data)
+                for i, event in enumerate(events):
+                    if isinstance(event, codec.Message) and event.type in (C.T_ACK, C.T_NAK) \
+                            and event.fields is not None and event.fields["cmd_seq"] == seq:
+                        kept += events[:i] + events[i + 1:]
+                        if event.type == C.T_NAK:
+                            reason = event.fields["reason"]
+                            name = C.NAK_NAMES[reason] if reason < len(C.NAK_NAMES) else str(reason)
+                            raise RunFailed(f"{self.port.name}: the device refused "
+                                            f"{messages.type_name(msg_type)} ({name})")
+                        return True
+                kept.extend(events)
+            return False
+        finally:  # after what was already waiting: the port is read only after the backlog
+            self._backlog = self._backlog + kept
 
     def start(self) -> None:
         self.command(C.T_START)

@@ -55,7 +55,7 @@ def record(
                         duration_s=duration)
     recorder = run_recording(port, out, settings, raw=raw, live=not no_live, force=force)
     result = recorder.result
-    for level, text in recorder.session.logs:
+    for text in recorder.device_log():
         typer.echo(f"device: {text}", err=True)
     typer.echo(f"{result.path}: {result.t_s:,.0f} s of device time, {result.frames:,} frames, "
                f"{result.lost_frames} lost, {result.restarts} restarts ({result.end_reason})")
