@@ -21,7 +21,7 @@ from host import layout
 from host.ports import virtual
 from host.ports.pty_device import PtyDevice
 from host.tdms_read import read_recording
-from protocol import constants as C
+from protocol import codec, constants as C
 
 
 def _table_from(capture):
@@ -216,3 +216,43 @@ def _regions(hit: set) -> list:
         else:
             runs.append([i])
     return runs
+
+
+class AckDroppingProxy(CorruptingProxy):
+    """Passes the firmware's bytes on unchanged except its first ACK of START, which is lost."""
+
+    def __init__(self, device_path: str):
+        super().__init__(device_path, rate=1e-12, seed=0, skip=1 << 62)
+        self.dropped = 0
+        self._partial = b""
+
+    def _corrupt(self, data: bytes) -> bytes:
+        self.clean += data
+        *frames, self._partial = (self._partial + data).split(b"\x00")
+        out = bytearray()
+        for frame in frames:
+            decoded = codec.StreamDecoder().feed(frame + b"\x00")
+            if not self.dropped and decoded and decoded[0].type == C.T_ACK \
+                    and decoded[0].fields["cmd_type"] == C.T_START:
+                self.dropped += 1
+                continue
+            out += frame + b"\x00"
+        return bytes(out)
+
+
+def test_a_lost_answer_to_start_is_asked_again(tmp_path):
+    """The ACK of START is lost on the link: the host sends START again (the firmware's START is
+    idempotent and answered again) and records as usual. Expectation: host/session.py's retry."""
+    argv, env = virtual.sim_command("sim://steady?speed=max", "max")
+    device = PtyDevice(argv, env=env, name="hil-ack-lost")
+    proxy = AckDroppingProxy(device.path)
+    try:
+        out = tmp_path / "retried.tdms"
+        result = tcm("record", "--port", proxy.path, "--out", out, "--duration", 5, "--no-live", timeout=60)
+    finally:
+        proxy.close()
+        device.stop()
+    assert proxy.dropped == 1
+    assert result.returncode == 0, result.stderr
+    rec = read_recording(out)
+    assert rec.prop("end_reason") == "duration" and rec[layout.VELOCITY].time[-1] >= 4.9
