@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Iterator, Sequence
 
 from protocol import manikin
+from tools.file_errors import FileLineError
 
 FORMAT_ID = "tcm-cfd-export 1"
 MANIFEST = "manifest.csv"
@@ -71,15 +72,8 @@ _TIME = re.compile(r"^\s*time\s*\[(?P<unit>[^\]]*)\]\s*$", re.IGNORECASE)
 _META = re.compile(r"^#\s*(?P<key>[A-Za-z_][A-Za-z0-9_ ]*?)\s*:\s*(?P<value>.*?)\s*$")
 
 
-class ExportError(ValueError):
+class ExportError(FileLineError):
     """Bad CFD export input; ``str()`` is one line ``path:line: message``."""
-
-    def __init__(self, path, line, message):
-        self.path = str(path)
-        self.line = line
-        self.message = message
-        where = self.path if line is None else "%s:%d" % (self.path, line)
-        super().__init__("%s: %s" % (where, message))
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from protocol import manikin
+from tools.file_errors import FileLineError
 
 # Sensor id ranges: (first id, last id, sensor type, default names in index order).
 SENSOR_RANGES = (
@@ -36,15 +37,8 @@ _REAL = re.compile(r"^([+-]?(?:\d+\.\d*|\.\d+))(?:[EeDd]([+-]?\d+)|([+-]\d+))?$"
 _INCLUDE = re.compile(r"^INCLUDE\s+'([^']+)'\s*$", re.IGNORECASE)
 
 
-class NastranError(ValueError):
+class NastranError(FileLineError):
     """Malformed model input; ``str()`` is one line ``path:line: message``."""
-
-    def __init__(self, path, line, message):
-        self.path = str(path)
-        self.line = line
-        self.message = message
-        where = self.path if line is None else "%s:%d" % (self.path, line)
-        super().__init__("%s: %s" % (where, message))
 
 
 @dataclass(frozen=True)
