@@ -72,6 +72,7 @@ class Result:
     t_s: float
     restarts: int
     lost_frames: int
+    device_log: list
 
 
 def _source_of(board: str) -> str:
@@ -174,7 +175,7 @@ class Recorder:
         if failure is not None:
             raise failure
         return Result(end_reason, self.out, self.session.reader.counts.frames, self.live.t_s,
-                      self.session.restarts, self.session.reader.counts.lost_frames)
+                      self.session.restarts, self.session.reader.counts.lost_frames, self.device_log())
 
     def _duration_reached(self) -> bool:
         d = self.settings.duration_s

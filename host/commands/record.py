@@ -11,7 +11,7 @@ import typer
 from host import options as O
 from host.live import LiveDisplay
 from host.ports import open_port
-from host.recorder import Recorder, Settings
+from host.recorder import Recorder, Result, Settings
 from host.session import Session
 
 
@@ -20,7 +20,7 @@ def _sigterm_as_interrupt(*_args) -> None:
 
 
 def run_recording(port: str, out: Path, settings: Settings, *, raw: Path | None, live: bool,
-                  force: bool, default_speed: str = "max", display=None) -> "Recorder":
+                  force: bool, default_speed: str = "max", display=None) -> Result:
     """Validate outputs, open the port, record; the shared core of record and replay."""
     O.check_output(out, force)
     if raw is not None:
@@ -32,9 +32,7 @@ def run_recording(port: str, out: Path, settings: Settings, *, raw: Path | None,
         raw_file = stack.enter_context(open(raw, "wb")) if raw is not None else None
         session = Session(device, raw=raw_file)
         view = display if display is not None else stack.enter_context(LiveDisplay(live))
-        recorder = Recorder(session, out, settings, display=view)
-        recorder.result = recorder.run()
-        return recorder
+        return Recorder(session, out, settings, display=view).run()
 
 
 def record(
@@ -53,9 +51,8 @@ def record(
     """Record sensor data and comfort values from a manikin into a TDMS file."""
     settings = Settings(clo=clo, met=met, wme=wme, pressure_pa=pressure, tu_window_s=tu_window,
                         duration_s=duration)
-    recorder = run_recording(port, out, settings, raw=raw, live=not no_live, force=force)
-    result = recorder.result
-    for text in recorder.device_log():
+    result = run_recording(port, out, settings, raw=raw, live=not no_live, force=force)
+    for text in result.device_log:
         typer.echo(f"device: {text}", err=True)
     typer.echo(f"{result.path}: {result.t_s:,.0f} s of device time, {result.frames:,} frames, "
                f"{result.lost_frames} lost, {result.restarts} restarts ({result.end_reason})")

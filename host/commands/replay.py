@@ -42,8 +42,7 @@ def replay(
     columns = (TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn())
     with Progress(*columns, transient=False) as progress:
         display = ProgressDisplay(progress, duration)
-        recorder = run_recording(f"cfd://{quote(str(export))}?speed=max", out, settings, raw=None,
+        result = run_recording(f"cfd://{quote(str(export))}?speed=max", out, settings, raw=None,
                                  live=False, force=force, display=display)
-    result = recorder.result
     typer.echo(f"{result.path}: {result.t_s:,.0f} s of simulation time, {result.frames:,} frames "
                f"({result.end_reason})")
