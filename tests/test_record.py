@@ -65,9 +65,13 @@ def test_capture_replays_to_the_same_data(replayed, tmp_path):
     result = tcm("record", "--port", f"capture://{raw}", "--out", again, "--no-live")
     assert result.returncode == 0, result.stderr
     a, b = TdmsFile.read(out), TdmsFile.read(again)
-    for group in (layout.VELOCITY, layout.THERMOCOUPLES, layout.COMFORT):
+    for group in (layout.VELOCITY, layout.THERMOCOUPLES):  # the same bytes give the same samples
         for channel in a[group].channels():
             np.testing.assert_array_equal(channel[:], b[group][channel.name][:])
+    # comfort values depend on how the stream was cut into reads only through float round-off
+    # (comfort's streaming and batch evaluation agree to 1e-9, tests/test_comfort_evaluate.py)
+    for channel in a[layout.COMFORT].channels():
+        np.testing.assert_allclose(b[layout.COMFORT][channel.name][:], channel[:], atol=1e-9, equal_nan=True)
     assert b.properties["end_reason"] == "end of stream"
 
 
