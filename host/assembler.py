@@ -7,7 +7,9 @@ grid ``t0 + k / rate`` of their group; a sample that did not arrive is a row of 
 LOST_STATUS at its grid time, never an invented value; a sample at a grid point already
 written (a duplicate) is dropped. When the device announces a new rate (a GROUP message: the
 CFD shim does so for a velocity-freeze phase at the coupling interval) a new grid segment starts
-at the group's next sample; no rows are filled across that boundary.
+at the group's next sample; no rows are filled across that boundary. A silence longer than
+MAX_FILL_S (or MAX_FILL_ROWS rows) also starts a new segment, so memory stays bounded whatever
+the device announces.
 """
 from __future__ import annotations
 
@@ -29,6 +31,14 @@ class Rows:
     t_s: np.ndarray
     values: np.ndarray
     status: np.ndarray
+
+
+MAX_FILL_S = 600.0  # a longer silence of a group starts a new grid segment instead of NaN rows
+MAX_FILL_ROWS = 100_000
+
+
+def _max_fill_rows(dt_s: float) -> int:
+    return int(min(MAX_FILL_ROWS, MAX_FILL_S / dt_s))
 
 
 class _Grid:
@@ -83,16 +93,32 @@ class Assembler:
         keep = k > previous
         if not keep.any():
             return None
-        k = k[keep]
+        k, values_in, status_in = k[keep], batch.values[keep], batch.status[keep]
+        gaps = np.flatnonzero(np.diff(np.concatenate(([grid.last_k], k))) - 1 > _max_fill_rows(grid.dt_s))
+        if len(gaps):  # a long silence: a new grid segment at the sample after it, nothing filled
+            first = int(gaps[0])
+            head = self._rows(grid, batch.group, k[:first], values_in[:first], status_in[:first]) if first else None
+            grid.t0_s = float(t_s[keep][first])
+            grid.k_base = grid.last_k + 1
+            rest = SampleBatch(batch.group, batch.seq[keep][first:], batch.t_us[keep][first:],
+                               values_in[first:], status_in[first:])
+            tail = self.add(rest)
+            parts = [r for r in (head, tail) if r is not None]
+            return Rows(batch.group, *(np.concatenate([getattr(r, f) for r in parts])
+                                       for f in ("t_s", "values", "status"))) if parts else None
+        return self._rows(grid, batch.group, k, values_in, status_in)
+
+    def _rows(self, grid: _Grid, group: int, k: np.ndarray, values_in: np.ndarray,
+              status_in: np.ndarray) -> Rows:
         n_rows = int(k[-1] - grid.last_k)
         index = k - grid.last_k - 1
-        values = np.full((n_rows, batch.values.shape[1]), np.nan)
-        status = np.full((n_rows, batch.values.shape[1]), LOST_STATUS, dtype=np.uint8)
-        values[index] = batch.values[keep]
-        status[index] = batch.status[keep]
+        values = np.full((n_rows, values_in.shape[1]), np.nan)
+        status = np.full((n_rows, values_in.shape[1]), LOST_STATUS, dtype=np.uint8)
+        values[index] = values_in
+        status[index] = status_in
         rows_t = grid.t0_s + grid.dt_s * (np.arange(grid.last_k + 1, k[-1] + 1) - grid.k_base)
         grid.last_k = int(k[-1])
         self._last_t_s = max(self._last_t_s, float(rows_t[-1]))
         self._last_wall = time.monotonic()
-        self.last_t_s[batch.group] = float(rows_t[-1])
-        return Rows(batch.group, rows_t, values, status)
+        self.last_t_s[group] = float(rows_t[-1])
+        return Rows(group, rows_t, values, status)
