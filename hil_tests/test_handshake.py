@@ -172,8 +172,9 @@ def test_channel_table_follows_a_configuration_file(sim, tmp_path):
 
 def test_a_bad_configuration_file_gives_a_log_the_config_flag_and_the_defaults(sim, tmp_path):
     """docs/firmware.md: one LOG error naming the first problem (sent at boot, after the boot
-    HELLO), the F_CONFIG flag in every STATUS, the built-in defaults for the whole configuration --
-    never a crash loop."""
+    HELLO, and again after the channel table on every HELLO_REQ, since pyserial's flush on open
+    may drop the boot one), the F_CONFIG flag in every STATUS, the built-in defaults for the
+    whole configuration -- never a crash loop."""
     path = tmp_path / "config.json"
     path.write_text(json.dumps({"anemometers": [{"velocity": {"type": "cubic"}}], "device_id": "x"}))
     s = sim(f"sim://steady?config={path}")
@@ -183,7 +184,9 @@ def test_a_bad_configuration_file_gives_a_log_the_config_flag_and_the_defaults(s
     s.start()
     s.run_to(3)
     assert (s.stream.status()["fault_flags"] & C.F_CONFIG).all()
-    # the LOG goes out at boot right after the boot HELLO: both may fall to pyserial's flush on open
-    if any(m.seq == 0 for m in s.stream.of_type(C.T_HELLO)):
-        errors = [t for _, level, t in s.stream.logs() if level == C.LOG_ERROR]
-        assert len(errors) == 1 and "anemometers[0].velocity.type" in errors[0], errors
+    # the LOG follows the boot HELLO (which pyserial's flush on open may drop) and the answer to
+    # HELLO_REQ (which always arrives): one problem, reported once per occasion
+    errors = [t for _, level, t in s.stream.logs() if level == C.LOG_ERROR]
+    booted = any(m.seq == 0 for m in s.stream.of_type(C.T_HELLO))
+    assert len(errors) == (2 if booted else 1), errors
+    assert len(set(errors)) == 1 and "anemometers[0].velocity.type" in errors[0], errors
