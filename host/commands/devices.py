@@ -1,6 +1,7 @@
 """`tcm ports` (serial ports, manikins marked) and `tcm virtual` (a virtual manikin on a pty)."""
 from __future__ import annotations
 
+import signal
 import time
 from typing import Annotated
 
@@ -38,6 +39,9 @@ def virtual(
     """
     from host.ports import pty_device, virtual as virtual_ports
 
+    from host.commands.record import sigterm_as_interrupt
+
+    signal.signal(signal.SIGTERM, sigterm_as_interrupt)
     argv, env = virtual_ports.command_for(source, default_speed="1")
     device = pty_device.PtyDevice(argv, env=env, name=source.split(":", 1)[0])
     typer.echo(device.path, err=False)

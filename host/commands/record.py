@@ -15,7 +15,8 @@ from host.recorder import Recorder, Result, Settings
 from host.session import Session
 
 
-def _sigterm_as_interrupt(*_args) -> None:
+def sigterm_as_interrupt(*_args) -> None:
+    """SIGTERM ends a recording like Ctrl-C: everything received is written."""
     raise KeyboardInterrupt
 
 
@@ -25,7 +26,7 @@ def run_recording(port: str, out: Path, settings: Settings, *, raw: Path | None,
     O.check_output(out, force)
     if raw is not None:
         O.check_output(raw, force)
-    signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
+    signal.signal(signal.SIGTERM, sigterm_as_interrupt)
     with ExitStack() as stack:
         device = open_port(port, default_speed=default_speed)
         stack.callback(device.close)
