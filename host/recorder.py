@@ -164,7 +164,8 @@ class Recorder:
             end_reason = "interrupted"
         except DeviceLost as exc:
             end_reason = "device lost"
-            failure = RunFailed(f"{self.session.port.name}: device lost ({exc}); "
+            reason, _ = self.session.port.loss_reason(exc)
+            failure = RunFailed(f"{self.session.port.name}: device lost ({reason}); "
                                 f"everything received is in {self.out}")
         except RunFailed as exc:
             end_reason = "failed"

@@ -101,6 +101,13 @@ class Session:
     # -- handshake -------------------------------------------------------------------------
     def handshake(self) -> DeviceInfo:
         """HELLO_REQ until a complete channel table arrives; BadInput if no manikin answers."""
+        try:
+            return self._handshake()
+        except DeviceLost as exc:
+            reason, bad_input = self.port.loss_reason(exc)
+            raise (BadInput if bad_input else RunFailed)(f"{self.port.name}: {reason}") from exc
+
+    def _handshake(self) -> DeviceInfo:
         for _ in range(self.HANDSHAKE_ATTEMPTS):
             self.send(C.T_HELLO_REQ)
             info = self._collect_table(time.monotonic() + self.ANSWER_TIMEOUT_S)

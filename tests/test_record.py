@@ -210,3 +210,25 @@ def test_ctrl_c_writes_everything_and_closes_the_file(tmp_path):
     assert f.properties["end_reason"] == "interrupted"
     # the CFD export's flow development runs at 10 Hz: about 3 s of it arrived in 4 s of real time
     assert len(f[layout.VELOCITY][layout.TIME]) >= 20
+
+
+def test_a_virtual_device_refusing_its_options_is_bad_input(tmp_path):
+    result = tcm("record", "--port", "sim://steady?bogus=1", "--out", tmp_path / "x.tdms", "--no-live")
+    assert result.returncode == 2 and "unknown --set key 'bogus'" in result.stderr
+    assert "Traceback" not in result.stderr and not (tmp_path / "x.tdms").exists()
+
+
+def test_a_malformed_cfd_export_names_file_and_line(tmp_path):
+    import shutil
+
+    export = tmp_path / "export"
+    shutil.copytree(EXAMPLE_CFD, export)
+    humidity = export / "02_velocity_freeze" / "humidity.csv"
+    lines = humidity.read_text().splitlines()
+    bad_line = next(i for i, line in enumerate(lines) if line and not line.startswith("#") and i > 3)
+    lines[bad_line] = "not-a-number" + lines[bad_line][lines[bad_line].index(","):]
+    humidity.write_text("\n".join(lines) + "\n")
+    result = tcm("replay", export, "--out", tmp_path / "x.tdms")
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert f"humidity.csv:{bad_line + 1}" in result.stderr, result.stderr
+    assert not (tmp_path / "x.tdms").exists()

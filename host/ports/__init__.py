@@ -44,6 +44,11 @@ class Port(ABC):
     def close(self) -> None:
         """See the class docstring."""
 
+    def loss_reason(self, exc: Exception) -> tuple[str, bool]:
+        """Why the port vanished, and whether it was bad input (a virtual device refusing its
+        options) rather than a run failure."""
+        return str(exc), False
+
 
 class DeviceLost(Exception):
     """The port vanished (unplugged device, ended virtual device)."""
@@ -77,6 +82,15 @@ class SerialPort(Port):
             pass
         if self.virtual is not None:
             self.virtual.stop()
+
+    def loss_reason(self, exc: Exception) -> tuple[str, bool]:
+        if self.virtual is None:
+            return str(exc), False
+        code = self.virtual.exit_code(wait_s=1.0)
+        said = self.virtual.stderr_tail(lines=1)
+        if code is None:
+            return str(exc), False
+        return f"the virtual device exited with code {code}" + (f": {said}" if said else ""), code == 2
 
 
 class CapturePort(Port):

@@ -40,6 +40,14 @@ class PtyDevice:
     def alive(self) -> bool:
         return self.process.poll() is None
 
+    def exit_code(self, wait_s: float = 0.0) -> int | None:
+        """The program's exit code, waiting up to ``wait_s``; None while it runs (or was killed)."""
+        try:
+            code = self.process.wait(wait_s)
+        except subprocess.TimeoutExpired:
+            return None
+        return code if code >= 0 else None
+
     def stderr_tail(self, lines: int = 5) -> str:
         """The last lines the program wrote on stderr (for error messages)."""
         try:
