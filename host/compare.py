@@ -466,6 +466,29 @@ def diff_rows(c: Comparison) -> list[list[str]]:
     return rows
 
 
+DIFF_SUMMARY_HEADER = ("quantity", "channels", "unit", "mean diff (sim-meas)", "RMSE range", "largest RMSE at")
+
+
+def diff_summary_rows(c: Comparison) -> list[list[str]]:
+    """The differences per quantity and unit (one row for all probe air temperatures, all
+    thermocouples, ...): the terminal's short form of ``diff_rows``."""
+    rows = []
+    kinds = list(dict.fromkeys((d.label, d.unit) for d in c.diffs))
+    for label, unit_of in kinds:
+        ds = [d for d in c.diffs if (d.label, d.unit) == (label, unit_of) and np.isfinite(d.rmse)]
+        if not ds:
+            continue
+        digits = 3 if ds[0].group == layout.COMFORT else 2
+        unit = diff_unit(ds[0].unit)
+        worst = max(ds, key=lambda d: d.rmse)
+        mean_diff = float(np.mean([d.mean_diff for d in ds]))
+        rmse_range = (fmt(min(d.rmse for d in ds), digits, unit) if len(ds) > 1 else "") + \
+            (" .. " if len(ds) > 1 else "") + fmt(worst.rmse, digits, unit)
+        rows.append([label, str(len(ds)), display_unit(ds[0].unit) or "-", fmt(mean_diff, digits, unit),
+                     rmse_range, worst.channel])
+    return rows
+
+
 def end_rows(c: Comparison) -> list[list[str]]:
     rows = []
     for e in c.end:

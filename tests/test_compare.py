@@ -19,7 +19,7 @@ from typer.testing import CliRunner
 from host import layout
 from host.commands.compare import compare as compare_cmd
 from host.commands.report import report as report_cmd
-from host.compare import (CompareError, common_grid, compare_recordings, interp_nan, parse_window,
+from host.compare import (CompareError, common_grid, compare_recordings, diff_summary_rows, interp_nan, parse_window,
                           time_to_neutral)
 from host.errors import BadInput
 from host.tdms_read import RecordingError, read_recording
@@ -200,6 +200,17 @@ def test_rmse_and_mean_difference_per_channel(result):
     d = by[(layout.HUMIDITY, "Air temperature")]
     assert d.mean_diff == pytest.approx(0.2, abs=TIGHT)
     assert (layout.COMFORT, "PMV") in by
+
+
+def test_the_terminal_summary_has_one_row_per_quantity_and_unit(result):
+    """host.compare.diff_summary_rows: the same differences as above, one row per quantity and
+    unit; the thermocouples' RMSE is 0.5 K on every channel, the humidity probe's RH and air
+    temperature are separate rows (% and K)."""
+    rows = {(r[0], r[2]): r for r in diff_summary_rows(result)}
+    thermocouples = rows[("thermocouple", "°C")]
+    assert thermocouples[1] == str(len(THERMOCOUPLES)) and thermocouples[4] == "0.50 K .. 0.50 K"
+    assert thermocouples[3] == "0.30 K"
+    assert rows[("humidity probe", "%")][3] == "-1.90 %" and rows[("humidity probe", "°C")][3] == "0.20 K"
 
 
 def test_time_to_neutral_of_both_sources(pair):

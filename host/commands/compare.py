@@ -57,10 +57,11 @@ def print_comparison(c, written) -> None:
         t2.add_row(*row)
     console.print(t2)
 
-    td = Table(title="Differences over time (simulation - measurement)", title_justify="left")
-    for i, h in enumerate(cmp.DIFF_HEADER):
-        td.add_column(h, justify="left" if i < 3 else "right")
-    for row in cmp.diff_rows(c):
+    td = Table(title="Differences over time (simulation - measurement); per channel in compare.md",
+               title_justify="left")
+    for i, h in enumerate(cmp.DIFF_SUMMARY_HEADER):
+        td.add_column(h, justify="right" if 0 < i < 5 and i != 2 else "left")
+    for row in cmp.diff_summary_rows(c):
         td.add_row(*row)
     console.print(td)
 
