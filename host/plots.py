@@ -112,12 +112,13 @@ def velocity_window(path, traces, probes, window, labels=("measurement", "simula
     return _save(fig, path)
 
 
-def _neutral_marker(ax, t, color, label):
+def _neutral_marker(ax, t, color, label, side="left"):
+    """A dashed line at ``t`` with its label written along it, on the given side of the line."""
     if t is None:
         return
     ax.axvline(t, color=color, ls="--", lw=1)
     ax.annotate(f"{label}: {t:g} s", xy=(t, 0.02), xycoords=("data", "axes fraction"),
-                rotation=90, ha="right", va="bottom", fontsize=8, color=color)
+                rotation=90, ha="right" if side == "left" else "left", va="bottom", fontsize=8, color=color)
 
 
 def pmv_compare(path, meas, sim, threshold=0.0, neutral_meas=None, neutral_sim=None):
@@ -130,7 +131,7 @@ def pmv_compare(path, meas, sim, threshold=0.0, neutral_meas=None, neutral_sim=N
     ax.plot(ts, ps, color=SIM_COLOR, lw=1.2, label="simulation")
     ax.axhline(threshold, color="0.3", lw=0.8, ls=":", label=f"neutral threshold PMV = {threshold:g}")
     _neutral_marker(ax, neutral_meas, MEAS_COLOR, "measurement")
-    _neutral_marker(ax, neutral_sim, SIM_COLOR, "simulation")
+    _neutral_marker(ax, neutral_sim, SIM_COLOR, "simulation", side="right")
     ax.set_ylim(-3.2, 3.2)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("PMV (-)")
