@@ -157,3 +157,28 @@ def test_samples_come_out_as_numpy_batches_per_group():
     assert len(events) == 2 and groups[0].values.shape == (20, 16) and groups[1].values.shape == (2, 35)
     assert groups[0].values[:, 0].tolist() == list(range(20))
     assert groups[0].t_us.tolist() == [i * 100000 for i in range(20)]
+
+
+def _frame(version, msg_type, payload, seq=0):
+    """A frame built from parts with the independent libraries (as a newer device would send it)."""
+    import struct
+    import zlib
+
+    from cobs import cobs
+
+    raw = struct.pack("<BBHHI", version, msg_type, seq, 0, 0) + payload
+    return cobs.encode(raw + zlib.crc32(raw).to_bytes(4, "little")) + b"\x00"
+
+
+def test_a_newer_minor_version_is_understood_as_far_as_it_goes():
+    # docs/protocol.md, Versions: unknown types of a newer minor are skipped and counted; fields
+    # appended to a known payload are ignored.
+    newer = 0x13  # protocol 1.3
+    wire = (_frame(newer, 0x30, b"future message", seq=0)
+            + _frame(newer, C.T_PING, (7).to_bytes(4, "little") + b"appended field", seq=1))
+    for engine in ("fast", "pure"):
+        reader = FrameReader(engine)
+        events = reader.feed(wire)
+        assert reader.summary()["unknown_types"] == 1 and reader.summary()["frames"] == 2
+        known = [e for e in events if e.fields is not None]
+        assert [(e.name, e.fields["token"]) for e in known] == [("PING", 7)]

@@ -21,6 +21,24 @@ def test_a_pyserial_url_that_is_no_manikin_gets_a_clear_error(tmp_path):
     assert not (tmp_path / "l.tdms").exists()
 
 
+def test_a_manikin_is_recognised_by_its_hello():
+    import os
+    import pty
+
+    from host.ports import discovery, pty_device, virtual
+
+    argv, env = virtual.sim_command("sim://steady?speed=max", "max")
+    device = pty_device.PtyDevice(argv, env=env)
+    master, slave = pty.openpty()  # a serial port with nothing behind it
+    try:
+        assert discovery.answers_hello(device.path)
+        assert not discovery.answers_hello(os.ttyname(slave))
+    finally:
+        device.stop()
+        os.close(master)
+        os.close(slave)
+
+
 def test_tcm_virtual_serves_a_manikin_any_serial_program_can_record(tmp_path):
     server = subprocess.Popen([str(TCM), "virtual", "sim://steady?speed=max&ta=22"], stdout=subprocess.PIPE,
                               stderr=subprocess.PIPE, text=True)

@@ -39,9 +39,40 @@ def list_serial_ports() -> list[PortInfo]:
     return ports
 
 
+def answers_hello(device: str) -> bool:
+    """True when a thermal comfort manikin answers HELLO_REQ on ``device`` (within about 1 s)."""
+    import serial
+
+    from host.errors import RunFailed
+    from host.ports import DeviceLost, SerialPort
+    from host.session import Session
+
+    try:
+        link = serial.Serial(device, timeout=0.1, write_timeout=1, exclusive=True)
+    except (serial.SerialException, OSError, ValueError):
+        return False
+    session = Session(SerialPort(link, device))
+    session.HANDSHAKE_ATTEMPTS, session.ANSWER_TIMEOUT_S = 1, 1.0
+    try:
+        session.handshake()
+        return True
+    except (BadInput, RunFailed, DeviceLost):
+        return False
+    finally:
+        session.port.close()
+
+
 def find_manikin() -> str:
-    """The device path of the only manikin plugged in; BadInput if there is none or several."""
-    found = [p.device for p in list_serial_ports() if p.manikin]
+    """The device path of the only manikin plugged in; BadInput if there is none or several.
+
+    Ports with the Pico's USB VID/PID (or the manikin's product name) come first; when there is
+    none, every other USB serial port is asked for a HELLO (ports without USB, such as built-in
+    UARTs, are never written to).
+    """
+    ports = list_serial_ports()
+    found = [p.device for p in ports if p.manikin]
+    if not found:
+        found = [p.device for p in ports if p.vid_pid and answers_hello(p.device)]
     if not found:
         raise BadInput("--port auto: no manikin found (tcm ports lists the serial ports)")
     if len(found) > 1:
