@@ -5,9 +5,7 @@ Group and channel names, units and root properties live here only; the writer, `
 """
 from __future__ import annotations
 
-from protocol import manikin
-
-# Sensor groups: (TDMS group, sensor type, quantity); channels are named after the device's channel names.
+# Sensor groups: channels are named after the device's channel names.
 VELOCITY = "Velocity"
 AIR_TEMPERATURE = "AirTemperature"
 THERMOCOUPLES = "Thermocouples"
@@ -15,13 +13,9 @@ OPERATIVE_TEMPERATURE = "OperativeTemperature"
 HUMIDITY = "Humidity"
 PRESSURE = "Pressure"
 VELOCITY_STATUS = "VelocityStatus"
-SENSOR_GROUPS = (
-    (VELOCITY, manikin.S_ANEMOMETER, manikin.Q_VELOCITY),
-    (AIR_TEMPERATURE, manikin.S_ANEMOMETER, manikin.Q_AIR_TEMPERATURE),
-    (THERMOCOUPLES, manikin.S_THERMOCOUPLE, manikin.Q_AIR_TEMPERATURE),
-    (OPERATIVE_TEMPERATURE, manikin.S_OPERATIVE, manikin.Q_OPERATIVE_TEMPERATURE),
-    (HUMIDITY, manikin.S_HYGROMETER, None),
-)
+SENSOR_GROUPS = (VELOCITY, VELOCITY_STATUS, AIR_TEMPERATURE, THERMOCOUPLES, OPERATIVE_TEMPERATURE, HUMIDITY,
+                 PRESSURE)
+FAST_GROUPS = (VELOCITY, VELOCITY_STATUS, AIR_TEMPERATURE)  # at the anemometers' rate; the rest at the slow one
 
 # Comfort groups: per-probe groups have one channel per anemometer probe.
 COMFORT = "Comfort"

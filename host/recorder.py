@@ -106,8 +106,7 @@ class Recorder:
                     for g, chs in self.map.sensor_channels().items()}
         channels.update(comfort_channels(self.map.probe_names))
         rate_fast, rate_slow = info.groups[fast].rate_hz, info.groups[slow].rate_hz
-        rates = {g: (rate_fast if g in (layout.VELOCITY, layout.VELOCITY_STATUS, layout.AIR_TEMPERATURE)
-                     else rate_slow) for g in channels}
+        rates = {g: rate_fast if g in layout.FAST_GROUPS else rate_slow for g in channels}
         s = self.settings
         root = {
             "name": self.out.stem, "source": _source_of(info.board), "device_id": info.device_id,

@@ -20,9 +20,6 @@ from host.tdms_sink import TdmsSink
 from host.version import SOFTWARE_VERSION
 from protocol import constants as C
 
-SENSOR_GROUPS = (layout.VELOCITY, layout.VELOCITY_STATUS, layout.AIR_TEMPERATURE, layout.THERMOCOUPLES,
-                 layout.OPERATIVE_TEMPERATURE, layout.HUMIDITY, layout.PRESSURE)
-FAST_GROUPS = (layout.VELOCITY, layout.VELOCITY_STATUS, layout.AIR_TEMPERATURE)
 _SINK_PROPERTIES = ("unit_string", "wf_start_time", "wf_increment", "wf_start_offset", "wf_samples")
 
 
@@ -38,7 +35,7 @@ def reevaluate(source: Path, out: Path, *, clo: float, met: float, wme: float, p
                tu_window_s: float) -> dict:
     """Write ``out``: ``source``'s sensor groups and new comfort groups; return the root properties."""
     recording = read_recording(source)
-    recording.require(*SENSOR_GROUPS)
+    recording.require(*layout.SENSOR_GROUPS)
     vel, air, status = recording[layout.VELOCITY], recording[layout.AIR_TEMPERATURE], recording[layout.VELOCITY_STATUS]
     probes = vel.names
     if air.names != probes or status.names != probes:
@@ -61,12 +58,12 @@ def reevaluate(source: Path, out: Path, *, clo: float, met: float, wme: float, p
     rate_fast = float(recording.prop("rate_fast_hz", 10.0))
     rate_slow = float(recording.prop("rate_slow_hz", 1.0))
     channels, rates = {}, {}
-    for group in SENSOR_GROUPS:
+    for group in layout.SENSOR_GROUPS:
         g = recording[group]
         dtype = "uint8" if group == layout.VELOCITY_STATUS else "float64"
         channels[group] = [(n, g.unit(n), dtype, {k: v for k, v in g.properties[n].items() if k not in _SINK_PROPERTIES})
                            for n in g.names]
-        rates[group] = rate_fast if group in FAST_GROUPS else rate_slow
+        rates[group] = rate_fast if group in layout.FAST_GROUPS else rate_slow
     for group, chs in comfort_channels(probes).items():
         channels[group], rates[group] = chs, rate_slow
     root = {k: (v.item() if isinstance(v, np.generic) and not isinstance(v, np.datetime64) else v)
@@ -79,7 +76,7 @@ def reevaluate(source: Path, out: Path, *, clo: float, met: float, wme: float, p
         tu_window_s=tu_window_s, evaluated_from=str(source), software_version=SOFTWARE_VERSION)
     sink = TdmsSink(out, root, channels, rates)
     try:
-        for group in SENSOR_GROUPS:
+        for group in layout.SENSOR_GROUPS:
             g = recording[group]
             sink.add(group, g.time, [g[n] for n in g.names])
         write_block(sink, block)

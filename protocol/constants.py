@@ -41,7 +41,6 @@ ST_OK = const(0)
 ST_FAULT = const(1)
 ST_NOT_READY = const(2)
 ST_FROZEN = const(3)
-STATUS_NAMES = ("ok", "fault", "not_ready", "frozen")
 
 # NAK reasons.
 NAK_UNKNOWN_TYPE = const(1)
