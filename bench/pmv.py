@@ -38,7 +38,26 @@ def best_rate(fn, repeat=REPEAT):
     return N / best, out
 
 
+IMPORT_TARGET_S = 0.3
+IMPORT_CODE = ("import time, numpy; t = time.perf_counter(); import comfort; "
+               "print(time.perf_counter() - t)")
+
+
+def import_seconds(repeat=5):
+    """Best wall time of `import comfort` in a fresh interpreter (numpy already imported)."""
+    import subprocess
+    import sys
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    runs = [float(subprocess.run([sys.executable, "-c", IMPORT_CODE], capture_output=True, text=True, check=True,
+                                 cwd=root).stdout) for _ in range(repeat)]
+    return min(runs)
+
+
 def main():
+    seconds = import_seconds()
+    print(f"import comfort: {seconds * 1000:.0f} ms (target < {IMPORT_TARGET_S * 1000:.0f} ms, "
+          f"{IMPORT_TARGET_S / seconds:.1f} x margin)")
     x = inputs()
     print(f"comfort.pmv_ppd: {N:,} random inputs in the ISO 7730 ranges, best of {REPEAT}")
     rate_raw, ours_raw = best_rate(lambda: comfort.pmv_ppd(**x, limit_inputs=False))
