@@ -217,17 +217,35 @@ class AnemometerReader:
         self.faulty = faulty
 
 
-class OperativeReader:
-    """The MAX31865 of the operative-temperature ellipsoid in one slot."""
-    flag = C.F_OPERATIVE
+class _SlotReader:
+    """One chip read into one slot, with the retry backoff after bus errors."""
 
     def __init__(self, chip, slot):
         self._chip = chip
         self._slot = slot
         self._backoff = Backoff(1)
-        self._reinit = False
         self.faulty = 0
         self.bus_errors = 0
+
+    def reset(self):
+        self._backoff.clear()
+
+    def _backing_off(self, frame):
+        """Mark the slot faulty; True (the slot holds a fault) while the backoff lasts."""
+        self.faulty = 1
+        if self._backoff.wait(0):
+            _fault(frame, self._slot)
+            return True
+        return False
+
+
+class OperativeReader(_SlotReader):
+    """The MAX31865 of the operative-temperature ellipsoid in one slot."""
+    flag = C.F_OPERATIVE
+
+    def __init__(self, chip, slot):
+        _SlotReader.__init__(self, chip, slot)
+        self._reinit = False
         self.last_fault = 0
 
     def init(self):
@@ -236,16 +254,11 @@ class OperativeReader:
         except OSError:
             self.bus_errors += 1
 
-    def reset(self):
-        self._backoff.clear()
-
     def read(self, frame):
+        if self._backing_off(frame):
+            return
         slot = self._slot
         chip = self._chip
-        self.faulty = 1
-        if self._backoff.wait(0):
-            _fault(frame, slot)
-            return
         try:
             r = chip.read()
         except OSError:
@@ -360,31 +373,22 @@ class HumidityReader:
                 self._backoff.failed(0)
 
 
-class BarometerReader:
+class BarometerReader(_SlotReader):
     """BMP280/BME280 pressure (Pa) in one slot."""
     flag = C.F_BAROMETER
 
     def __init__(self, chip, slot):
-        self._chip = chip
-        self._slot = slot
-        self._backoff = Backoff(1)
-        self.faulty = 0
-        self.bus_errors = 0
+        _SlotReader.__init__(self, chip, slot)
         self.reason = ""
 
     def init(self):
         pass
 
-    def reset(self):
-        self._backoff.clear()
-
     def read(self, frame):
+        if self._backing_off(frame):
+            return
         slot = self._slot
         chip = self._chip
-        self.faulty = 1
-        if self._backoff.wait(0):
-            _fault(frame, slot)
-            return
         try:
             r = chip.read()
             if r == bmp280.LOST:
