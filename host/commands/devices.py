@@ -37,13 +37,13 @@ def virtual(
     Any serial program (or `tcm record --port PATH`) can then connect as if a manikin were
     plugged in. Ctrl-C ends it.
     """
-    from host.ports import pty_device, virtual as virtual_ports
+    from host.ports import posix_pty, virtual as virtual_ports
 
     from host.commands.record import sigterm_as_interrupt
 
     signal.signal(signal.SIGTERM, sigterm_as_interrupt)
     argv, env = virtual_ports.command_for(source, default_speed="1")
-    device = pty_device.PtyDevice(argv, env=env, name=source.split(":", 1)[0])
+    device = posix_pty().PtyDevice(argv, env=env, name=source.split(":", 1)[0])
     typer.echo(device.path, err=False)
     typer.echo(f"serving {source} on {device.path}; Ctrl-C ends it", err=True)
     try:

@@ -119,12 +119,23 @@ class CapturePort(Port):
         self._file.close()
 
 
+def posix_pty():
+    """The pty module of virtual devices; BadInput on a system without pseudo-terminals."""
+    try:
+        from host.ports import pty_device
+    except ImportError as exc:  # Windows: no pty/termios
+        raise BadInput("virtual devices (sim://, cfd://) need a POSIX system such as Linux or macOS") from exc
+    return pty_device
+
+
 def open_port(url: str, *, default_speed: str = "max") -> Port:
     """Open ``url`` (see the module docstring); BadInput for an unknown or busy port."""
     if url.startswith("capture://"):
         return CapturePort(Path(url[len("capture://"):]))
     if url.startswith(("sim://", "cfd://")):
-        from host.ports import pty_device, virtual
+        from host.ports import virtual
+
+        pty_device = posix_pty()
 
         argv, env = virtual.command_for(url, default_speed)
         device = pty_device.PtyDevice(argv, env=env, name=url.split(":", 1)[0])
