@@ -15,9 +15,10 @@ Out = Annotated[Path, typer.Option("--out", "-o", help="Output TDMS file.")]
 Clo = Annotated[float, typer.Option(min=0.0, max=2.0, help="Clothing insulation, clo (ISO 7730: 0-2).")]
 Met = Annotated[float, typer.Option(min=0.8, max=4.0, help="Metabolic rate, met (ISO 7730: 0.8-4).")]
 Wme = Annotated[float, typer.Option(min=0.0, max=4.0, help="External work, met.")]
-Pressure = Annotated[float | None, typer.Option(min=50000.0, max=120000.0,
+PRESSURE_MIN_PA, PRESSURE_MAX_PA = 50000.0, 110000.0  # comfort.StreamingEvaluator's accepted range
+Pressure = Annotated[float | None, typer.Option(min=PRESSURE_MIN_PA, max=PRESSURE_MAX_PA,
                      help="Ambient pressure, Pa, for the anemometers' density correction "
-                          "[default: the device's barometer, else 101325].")]
+                          "(default: the device's barometer, else 101325).")]
 TuWindow = Annotated[float, typer.Option(min=1.0, max=3600.0, help="Moving window of Tu, DR and mean velocity, s.")]
 Duration = Annotated[float | None, typer.Option(min=0.0, help="Stop after this much device time, s.")]
 Force = Annotated[bool, typer.Option("--force", help="Overwrite existing output files.")]

@@ -20,6 +20,7 @@ from host.assembler import Assembler, Rows
 from host.channel_map import ChannelMap
 from host.comfort_groups import comfort_channels, write_block
 from host.errors import BadInput, RunFailed
+from host.options import PRESSURE_MAX_PA, PRESSURE_MIN_PA
 from host.framereader import SampleBatch
 from host.ports import DeviceLost
 from host.session import Session
@@ -126,9 +127,12 @@ class Recorder:
             self._pressure_pa = DEFAULT_PRESSURE_PA
             if self.map.pressure_slot is not None:
                 readings = slow_rows.values[:, self.map.pressure_slot]
-                finite = readings[np.isfinite(readings)]
-                if len(finite):
-                    self._pressure_pa = float(finite[0])
+                plausible = readings[(readings >= PRESSURE_MIN_PA) & (readings <= PRESSURE_MAX_PA)]
+                if len(plausible):
+                    self._pressure_pa = float(plausible[0])
+                else:
+                    self.session.logs.append((C.LOG_WARNING, f"barometer reading {readings[0]:g} Pa not used; "
+                                              f"{DEFAULT_PRESSURE_PA:g} Pa assumed (give --pressure)"))
         s = self.settings
         self._evaluator = comfort.StreamingEvaluator(
             self.map.probe_names, self.map.probe_locations, self.map.tc_locations, clo=s.clo, met=s.met,

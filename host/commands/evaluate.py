@@ -16,8 +16,8 @@ def evaluate(
     clo: O.Clo = O.DEFAULT_CLO,
     met: O.Met = O.DEFAULT_MET,
     wme: O.Wme = 0.0,
-    pressure: Annotated[float | None, typer.Option(min=50000.0, max=120000.0,
-                        help="Ambient pressure, Pa [default: the file's ambient_pressure_pa].")] = None,
+    pressure: Annotated[float | None, typer.Option(min=O.PRESSURE_MIN_PA, max=O.PRESSURE_MAX_PA,
+                        help="Ambient pressure, Pa (default: the file's ambient_pressure_pa).")] = None,
     tu_window: O.TuWindow = O.DEFAULT_TU_WINDOW_S,
     force: O.Force = False,
 ) -> None:
