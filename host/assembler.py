@@ -58,7 +58,6 @@ class Assembler:
         self.origin_us: int | None = None
         self.first_origin_us: int | None = None
         self._offset_s = 0.0
-        self._last_t_s = 0.0
         self._last_wall = time.monotonic()
         self.last_t_s: dict = {}
 
@@ -74,7 +73,7 @@ class Assembler:
     def restart(self) -> None:
         """The device restarted: continue the axis after the last row (plus the wall-clock gap)."""
         gap = max(time.monotonic() - self._last_wall, max(g.dt_s for g in self._grids.values()))
-        self._offset_s = self._last_t_s + gap
+        self._offset_s = max(self.last_t_s.values(), default=0.0) + gap
         self.origin_us = None
 
     def add(self, batch: SampleBatch) -> Rows | None:
@@ -118,7 +117,6 @@ class Assembler:
         status[index] = status_in
         rows_t = grid.t0_s + grid.dt_s * (np.arange(grid.last_k + 1, k[-1] + 1) - grid.k_base)
         grid.last_k = int(k[-1])
-        self._last_t_s = max(self._last_t_s, float(rows_t[-1]))
         self._last_wall = time.monotonic()
         self.last_t_s[group] = float(rows_t[-1])
         return Rows(group, rows_t, values, status)

@@ -68,7 +68,6 @@ class Session:
         self.info: DeviceInfo | None = None
         self.restarts = 0
         self.logs: list[tuple[int, str]] = []
-        self.ended: str | None = None  # reason from an END message
         self._backlog: list = []
 
     # -- bytes and events -----------------------------------------------------------------
@@ -77,6 +76,10 @@ class Session:
         if self._backlog:
             events, self._backlog = self._backlog, []
             return events
+        return self._receive()
+
+    def _receive(self) -> list:
+        """Read the port once: keep the bytes in the raw capture, return the decoded events."""
         data = self.port.read()
         if not data:
             return []
@@ -170,12 +173,7 @@ class Session:
         kept = []
         try:
             while time.monotonic() < deadline:
-                data = self.port.read()
-                if not data:
-                    continue
-                if self.raw is not None:
-                    self.raw.write(data)
-                events = self.reader.feed(data)
+                events = self._receive()
                 for i, event in enumerate(events):
                     if isinstance(event, codec.Message) and event.type in (C.T_ACK, C.T_NAK) \
                             and event.fields is not None and event.fields["cmd_seq"] == seq:

@@ -43,14 +43,12 @@ class TdmsSink:
         self._min_data_s = min_data_s
         self._max_data_s = max_data_s
         self._last_flush = time.monotonic()
-        self.segments = 0
         self._file = open(self.path, "wb")
         self._writer = TdmsWriter(self._file)
         self._writer.__enter__()
         root = dict(root_properties, start_time=self._start)
         self._writer.write_segment([RootObject(properties=root)] +
                                    [GroupObject(g, properties={}) for g in channels])
-        self.segments += 1
 
     def add(self, group: str, t_s: np.ndarray, columns: list) -> None:
         """Append rows: ``columns`` holds one array per channel of the group, in order."""
@@ -84,7 +82,6 @@ class TdmsSink:
         if objects:
             self._writer.write_segment(objects)
             self._file.flush()
-            self.segments += 1
         self._last_flush = time.monotonic()
 
     def _channel(self, group: str, name: str, unit: str, data: np.ndarray, first_t_s: float,
