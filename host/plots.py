@@ -165,7 +165,9 @@ def rmse_bars(path, rows, unit="K"):
         ax.set_ylim(len(rows) - 0.4, -0.6)  # first row on top, no empty margins
         from matplotlib.patches import Patch
 
-        ax.legend([Patch(color=colors[q]) for q in quantities], quantities, fontsize=8, loc="lower right")
+        # outside the axes: inside, it hid the longest bars at the bottom
+        fig.legend([Patch(color=colors[q]) for q in quantities], quantities, fontsize=8,
+                   loc="outside lower center", ncols=len(quantities), frameon=False)
         finite = vals[np.isfinite(vals)]
         ax.set_xlim(0, (finite.max() * 1.15) if finite.size and finite.max() > 0 else 1)
     ax.set_xlabel(f"RMSE simulation vs. measurement ({unit})")
