@@ -358,7 +358,7 @@ def test_a_live_recording_and_the_replay_of_its_capture_are_the_same_file(tmp_pa
     for group in a.groups():
         for channel in group.channels():
             other = b[group.name][channel.name][:]
-            if group.name in layout.SENSOR_GROUPS:
+            if group.name in layout.SENSOR_GROUPS + layout.UNGRIDDED_GROUPS:
                 np.testing.assert_array_equal(other, channel[:], err_msg=f"{group.name}/{channel.name}")
             else:
                 np.testing.assert_allclose(other, channel[:], atol=1e-9, equal_nan=True,

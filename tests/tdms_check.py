@@ -7,7 +7,10 @@ the project's writer (``host.tdms.sink``: its groups carry the ``grid`` property
 - every channel, ``Time`` included, a ``unit_string`` and a non-empty ``description``;
 - for every channel with ``wf_increment``: npTDMS's ``time_track()`` equal to its group's
   ``Time`` channel, relative 1e-9 (the issue's tolerance; the writer keeps rows on their grid to
-  1e-10, host/tdms/sink.py).
+  1e-10, host/tdms/sink.py);
+- the groups not on a grid (``layout.UNGRIDDED_GROUPS``: ``Markers``) without ``grid`` and
+  waveform properties, with the channels ``Time`` and ``Text`` (none yet in a file still being
+  written) of one length (a cut file: what it holds of them).
 
 Files cut off on purpose read with npTDMS as far as they go and are held to the same rules.
 Test inputs built with npTDMS directly (no ``grid`` group property) are not the writer's and are
@@ -22,6 +25,7 @@ import numpy as np
 import pytest
 
 from host.tdms import layout
+from host.tdms.reader import cut_off_bytes
 
 _checked: dict[Path, float] = {}
 
@@ -42,6 +46,15 @@ def tdms_problems(path: Path) -> list[str]:
     for group in f.groups():
         names = [c.name for c in group.channels()]
         time = group[layout.TIME][:] if layout.TIME in names else None
+        if group.name in layout.UNGRIDDED_GROUPS:
+            if layout.GROUP_GRID_PROPERTY in group.properties:
+                problems.append(f"{path.name}: {group.name} is not on a grid but has a grid property")
+            whole = cut_off_bytes(path) is None
+            expected = [layout.TIME, layout.MARKER_TEXT]  # or none yet; a cut file: the first of them
+            lengths = {len(c) for c in group.channels()}
+            if (names not in ([], expected) and (whole or names != expected[:len(names)])) or (whole and len(lengths) > 1):
+                problems.append(f"{path.name}: {group.name} should have Time and Text of one length, has "
+                                + ", ".join(f"{c.name} ({len(c)})" for c in group.channels()))
         for channel in group.channels():
             where = f"{path.name}: {group.name}/{channel.name}"
             props = channel.properties
@@ -50,6 +63,9 @@ def tdms_problems(path: Path) -> list[str]:
             if not str(props.get("description", "")).strip():
                 problems.append(f"{where} has no description")
             if "wf_increment" in props:
+                if group.name in layout.UNGRIDDED_GROUPS:
+                    problems.append(f"{where} is not on a grid but has waveform properties")
+                    continue
                 if time is None:
                     problems.append(f"{where} has waveform properties but its group no Time channel")
                     continue

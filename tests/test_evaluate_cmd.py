@@ -24,6 +24,9 @@ def test_same_inputs_give_the_streamed_comfort_values(recording, tmp_path):
     assert [g.name for g in a.groups()] == [g.name for g in b.groups()]
     for group in a.groups():
         for channel in group.channels():
+            if group.name in layout.UNGRIDDED_GROUPS:  # the markers' text: copied as it is
+                np.testing.assert_array_equal(b[group.name][channel.name][:], channel[:])
+                continue
             np.testing.assert_allclose(b[group.name][channel.name][:], channel[:], atol=1e-9, equal_nan=True)
     assert b.properties["source"] == layout.SOURCE_SIMULATION
 

@@ -21,7 +21,7 @@ CFD_MAX = f"cfd://{EXAMPLE_CFD}?speed=max"
 ALL_GROUPS = {layout.VELOCITY, layout.VELOCITY_STATUS, layout.AIR_TEMPERATURE, layout.THERMOCOUPLES,
               layout.OPERATIVE_TEMPERATURE, layout.HUMIDITY, layout.PRESSURE, layout.COMFORT,
               layout.DRAUGHT, layout.DRAUGHT_FLAGS, layout.TURBULENCE, layout.MEAN_VELOCITY,
-              layout.EQUIVALENT_TEMPERATURE}
+              layout.EQUIVALENT_TEMPERATURE, layout.MARKERS}
 
 
 @pytest.fixture(scope="module")
@@ -75,7 +75,7 @@ def test_a_constant_grid_gives_waveform_properties_equal_to_time(tmp_path):
     result = tcm("record", "--port", CFD_MAX, "--out", out, "--duration", "8", "--no-live")
     assert result.returncode == 0, result.stderr
     f = TdmsFile.read(out)
-    for group in f.groups():
+    for group in (g for g in f.groups() if g.name not in layout.UNGRIDDED_GROUPS):
         time = group[layout.TIME][:]
         for channel in group.channels():  # npTDMS's time track, relative 1e-9 (the tolerance)
             np.testing.assert_allclose(channel.time_track(), time, rtol=1e-9, atol=0)

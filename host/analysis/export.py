@@ -7,7 +7,8 @@ trip), empty for NaN; ``properties.csv`` beside the tables lists every root, gro
 property (level, group, channel, property, value). Parquet (through pyarrow): the same columns
 as float64, each field's metadata holding the channel's TDMS properties (``unit_string``,
 ``description``, ``value_labels`` ...) and the schema's metadata the root and group properties,
-as JSON text.
+as JSON text. The markers (when the file has a ``Markers`` group) are the table ``Markers``:
+``Time [s]`` and ``Text``, a string column (CSV: quoted where needed; Parquet: a UTF-8 string).
 """
 from __future__ import annotations
 
@@ -61,8 +62,39 @@ def _columns(group) -> list[tuple[str, str, np.ndarray, dict]]:
 
 
 def file_names(rec: Recording, to: str) -> list[str]:
-    names = [f"{g}.{to}" for g in rec.groups]
+    names = [f"{g}.{to}" for g in rec.groups] + ([f"{layout.MARKERS}.{to}"] if rec.markers is not None else [])
     return names + [PROPERTIES_NAME] if to == "csv" else names
+
+
+def _marker_columns() -> list[tuple[str, str, dict]]:
+    """(channel, unit, properties) of the Markers table, Time first (the layout's properties)."""
+    out = []
+    for name in (layout.TIME, layout.MARKER_TEXT):
+        _, props = layout.channel_properties(layout.MARKERS, name)
+        out.append((name, props["unit_string"], props))
+    return out
+
+
+def _csv_markers(rec: Recording) -> str:
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow([column_name(n, u) for n, u, _ in _marker_columns()])
+    writer.writerows([(repr(float(t)), text) for t, text in rec.markers])
+    return buf.getvalue()
+
+
+def _parquet_markers(rec: Recording):
+    import pyarrow as pa
+
+    (t_name, t_unit, t_props), (x_name, x_unit, x_props) = _marker_columns()
+    fields = [pa.field(column_name(t_name, t_unit), pa.float64(), metadata={"channel": t_name, **{
+                  k: json.dumps(v) for k, v in t_props.items()}}),
+              pa.field(column_name(x_name, x_unit), pa.string(), metadata={"channel": x_name, **{
+                  k: json.dumps(v) for k, v in x_props.items()}})]
+    arrays = [pa.array([t for t, _ in rec.markers], type=pa.float64()),
+              pa.array([text for _, text in rec.markers], type=pa.string())]
+    return pa.Table.from_arrays(arrays, schema=pa.schema(fields, metadata={
+        "tdms_file": str(rec.path.name), "tdms_group": layout.MARKERS}))
 
 
 def _csv_table(group) -> str:
@@ -87,6 +119,9 @@ def _properties_csv(rec: Recording) -> str:
         for name, _, _, props in _columns(group):
             for key, value in props.items():
                 writer.writerow(("channel", gname, name, key, _plain(value)))
+    for name, _, props in _marker_columns() if rec.markers is not None else ():
+        for key, value in props.items():
+            writer.writerow(("channel", layout.MARKERS, name, key, value))
     return buf.getvalue()
 
 
@@ -120,6 +155,12 @@ def export(rec: Recording, out_dir, to: str, force: bool = False) -> list:
                 import pyarrow.parquet as pq
 
                 pq.write_table(_parquet_table(rec, gname), outs.temp(f"{gname}.parquet"))
+        if rec.markers is not None and to == "csv":
+            outs.temp_text(f"{layout.MARKERS}.csv", _csv_markers(rec))
+        elif rec.markers is not None:
+            import pyarrow.parquet as pq
+
+            pq.write_table(_parquet_markers(rec), outs.temp(f"{layout.MARKERS}.parquet"))
         if to == "csv":
             outs.temp_text(PROPERTIES_NAME, _properties_csv(rec))
         return outs.commit()

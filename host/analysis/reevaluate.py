@@ -1,6 +1,6 @@
 """`tcm evaluate`: the comfort groups of an existing recording computed again with other inputs.
 
-The sensor groups are copied unchanged (with their channel properties); the comfort groups come
+The sensor groups and the markers are copied unchanged (with their channel properties); the comfort groups come
 from ``comfort.evaluate`` on the whole file, the batch form of the recorder's streaming evaluator,
 so a file evaluated again with the same inputs has the same comfort values.
 """
@@ -121,6 +121,7 @@ def reevaluate(source: Path, out: Path, *, clo: float, met: float, wme: float, p
     channels = {group: described[group] if group in described else [(n, kept(group, n)) for n in recording[group].names]
                 for group in sensor_groups}
     channels.update(comfort_channels(probes, block.segment_names))
+    channels[layout.MARKERS] = [layout.MARKER_TEXT]
     root = {k: (v.item() if isinstance(v, np.generic) and not isinstance(v, np.datetime64) else v)
             for k, v in recording.properties.items() if k not in _REWRITTEN}
     start = root.get("start_time")
@@ -135,6 +136,9 @@ def reevaluate(source: Path, out: Path, *, clo: float, met: float, wme: float, p
         for group in sensor_groups:
             g = recording[group]
             sink.add(group, g.time, [g[n] for n in g.names])
+        if recording.markers:
+            sink.add(layout.MARKERS, np.array([t for t, _ in recording.markers]),
+                     [np.array([text for _, text in recording.markers])])
         write_block(sink, block)
     finally:
         sink.close()

@@ -2,6 +2,7 @@
 
 The pipeline: Session (bytes, frames, handshake) -> Assembler (rows on each group's time grid)
 -> TdmsSink (sensor groups) and comfort.StreamingEvaluator (comfort groups) -> live display.
+Markers (``Recorder.add_marker``, from any thread) go to the TDMS group ``Markers`` as they come.
 Everything received is written however the recording ends: the end of --duration, an END from a
 finite source, the end of a capture, Ctrl-C, or a vanished device (then RunFailed, exit code 1).
 """
@@ -20,6 +21,7 @@ from host.recording.assembler import Assembler, Rows
 from host.recording.channel_map import ChannelMap
 from host.recording.comfort_groups import comfort_channels, write_block
 from host.recording.evaluation_options import EvaluationOptions
+from host.recording.markers import MarkerQueue
 from host.recording import sensor_uncertainty as SU
 from host.errors import BadInput, RunFailed, WriteFailed
 from host.link.framereader import SampleBatch
@@ -69,6 +71,7 @@ class LiveState:
     crc_errors: int = 0
     restarts: int = 0
     duration_s: float | None = None
+    markers: list = field(default_factory=list)  # (t_s, text) of every marker written, in order
 
 
 @dataclass
@@ -108,6 +111,16 @@ class Recorder:
         self._evaluator = None
         self._pressure_pa = settings.pressure_pa
         self._frames_at = (time.monotonic(), 0)
+        self._markers = MarkerQueue()
+
+    def add_marker(self, text: str, t_s: float | None = None) -> float:
+        """Add a marker: ``text`` (as typed: one trailing line end removed; empty, over
+        ``markers.MAX_MARKER_CHARS`` characters or with control characters refused with
+        ``MarkerError``) at device time ``t_s`` (s, the recording's time axis; default: the time of
+        the latest row). Returns that time. Callable from any thread; it never makes the recording
+        wait, and the marker is written with the next segment. Raises MarkerError once the
+        recording has ended."""
+        return self._markers.put(self.live.t_s if t_s is None else t_s, text)
 
     # -- setup ---------------------------------------------------------------------------------
     def _open(self) -> None:
@@ -129,6 +142,7 @@ class Recorder:
             layout.HUMIDITY))
         self.segment_names = comfort.equivalent.segments_of(self.map.tc_locations, self.map.probe_locations)
         channels.update(comfort_channels(self.map.probe_names, self.segment_names))
+        channels[layout.MARKERS] = [layout.MARKER_TEXT]
         self._correction = layout.velocity_correction_of(source)
         root = {
             **meta_properties(s.meta),
@@ -192,6 +206,7 @@ class Recorder:
                     raise RunFailed(f"{self.session.port.name}: no data from the device for {IDLE_TIMEOUT_S:.0f} s")
                 if end_reason is None and self._duration_reached():
                     end_reason = "duration"
+                self._write_markers(self._markers.take())
                 self._refresh_display(now)
         except KeyboardInterrupt:
             end_reason = "interrupted"
@@ -349,6 +364,12 @@ class Recorder:
         self.live.pmv, self.live.ppd = float(block.pmv[-1]), float(block.ppd[-1])
         self.live.dr_pct = block.dr_pct[-1]
 
+    def _write_markers(self, markers: list) -> None:
+        if not markers:
+            return
+        self._sink.add(layout.MARKERS, np.array([t for t, _ in markers]), [np.array([text for _, text in markers])])
+        self.live.markers.extend(markers)
+
     def device_log(self) -> list:
         """The device's LOG texts (and the host's notes on it), each once, in order."""
         return list(dict.fromkeys(text for _, text in self.session.logs))
@@ -364,9 +385,11 @@ class Recorder:
             self.display.update(self.live)
 
     def _finish(self, end_reason: str) -> None:
+        markers = self._markers.close()
         if self._sink is None:
             return
         self._write_comfort(final=True)
+        self._write_markers(markers)
         counts = self.session.reader.counts
         self._sink.close({
             "end_reason": end_reason, "frames": counts.frames, "lost_frames": counts.lost_frames,

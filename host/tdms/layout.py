@@ -29,6 +29,11 @@ SENSOR_GROUPS = (VELOCITY, VELOCITY_STATUS, AIR_TEMPERATURE, THERMOCOUPLES, OPER
                  PRESSURE)
 OPTIONAL_SENSOR_GROUPS = (MODEL_TURBULENCE, *UNIDENTIFIED_GROUPS)
 FAST_GROUPS = (VELOCITY, VELOCITY_STATUS, AIR_TEMPERATURE, MODEL_TURBULENCE, UNIDENTIFIED_FAST)  # at the anemometers' rate
+# The user's markers (tcm record's m key, a line on stdin, the dashboard): one row per marker,
+# Time (s, the recording's time axis) and Text; not on a grid, so no grid or waveform properties.
+MARKERS = "Markers"
+MARKER_TEXT = "Text"
+UNGRIDDED_GROUPS = (MARKERS,)
 
 # Comfort groups: per-probe groups have one channel per anemometer probe (and, where the value
 # has an uncertainty, a "<probe> U95" channel beside it).
@@ -94,6 +99,9 @@ FIXED_CHANNELS = {
     (HUMIDITY, HUMIDITY_TEMPERATURE_CHANNEL): (DEG_C, "float64", "air temperature at the humidity probe", None),
     (PRESSURE, PRESSURE_CHANNEL): ("Pa", "float64", "ambient pressure: the barometer's reading, or the "
                                                     "--pressure given, as a constant", None),
+    (MARKERS, MARKER_TEXT): ("", "str", "a marker's text as the user typed it (tcm record: the m key of the live "
+                                        "view or a line on stdin; the dashboard), at the device time of its Time "
+                                        "row", None),
 }
 PROBE_COMFORT_GROUPS = (  # (group, ComfortBlock attribute, unit, dtype, description of one probe's channel,
     #                          decoding property, ComfortBlock attribute of its "<probe> U95" channel or None)

@@ -10,6 +10,10 @@ one-line message that names the file, which the CLI prints as is and exits with 
 A file cut off anywhere (a crash, a full disk, an interrupted copy) is read up to the last
 complete row of each group, with one warning line saying how much is missing. Units of earlier
 files (``C``) are read as this version writes them (``°C``).
+
+The ``Markers`` group (the user's notes: a time and a text each) is no group of float channels:
+it is read into :attr:`Recording.markers`, or alone, from a file still being written, with
+:func:`markers`.
 """
 from __future__ import annotations
 
@@ -74,6 +78,7 @@ class Recording:
     properties: dict
     groups: dict[str, Group]
     damage: str | None = None  # what the warning said when the file was cut off
+    markers: list | None = None  # [(t_s, text)] in file order; None: the file has no Markers group (earlier versions)
 
     @property
     def meta(self) -> dict:
@@ -147,6 +152,47 @@ def cut_off_bytes(path: Path) -> tuple[int, int] | None:
     return None
 
 
+def _markers_of(path: Path, tdms_group, cut: bool) -> list[tuple[float, str]]:
+    """(t_s, text) of each row of a Markers group; a cut-off file: the rows both channels hold."""
+    chans = {c.name: c for c in tdms_group.channels()}
+    if not chans or (cut and len(chans) < 2):  # none yet: a file being written, or cut before them
+        return []
+    if layout.TIME not in chans or layout.MARKER_TEXT not in chans:
+        raise RecordingError(f"{path}: group {layout.MARKERS} lacks its {layout.TIME} or {layout.MARKER_TEXT} channel")
+    t_s = np.asarray(chans[layout.TIME][:], dtype=np.float64)
+    text = [str(x) for x in chans[layout.MARKER_TEXT][:]]
+    if len(text) != t_s.size and not cut:
+        raise RecordingError(f"{path}: {layout.MARKERS} has {len(text)} texts, its Time channel {t_s.size}")
+    return list(zip(t_s.tolist(), text))
+
+
+def markers(path) -> list[tuple[float, str]]:
+    """The markers of a TDMS recording, (t_s, text) in file order, reading that group only (also
+    a file still being written: up to its last complete segment). Empty for a file without them.
+
+    Raises RecordingError when the file is missing or not a TDMS file.
+    """
+    import logging
+
+    from nptdms import TdmsFile
+    from nptdms.log import log_manager
+
+    path = Path(path)
+    if not path.is_file():
+        raise RecordingError(f"{path}: no such file")
+    log_manager.set_level(logging.ERROR)
+    try:
+        with TdmsFile.open(path) as tdms:
+            names = [g.name for g in tdms.groups()]
+            if layout.MARKERS not in names:
+                return []
+            return _markers_of(path, tdms[layout.MARKERS], cut=cut_off_bytes(path) is not None)
+    except RecordingError:
+        raise
+    except Exception as exc:  # npTDMS raises ValueError, struct.error, KeyError, ... on garbage
+        raise RecordingError(f"{path}: not a TDMS file ({type(exc).__name__})") from None
+
+
 def _warn_stderr(text: str) -> None:
     print(f"tcm: warning: {text}", file=sys.stderr)
 
@@ -191,8 +237,12 @@ def read_recording(path, warn=_warn_stderr) -> Recording:
     except Exception as exc:  # npTDMS raises ValueError, struct.error, KeyError, ... on garbage
         raise RecordingError(f"{path}: not a TDMS file ({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else 'unreadable'})") from None
     groups: dict[str, Group] = {}
+    marks = None
     dropped = 0
     for tg in tdms.groups():
+        if tg.name == layout.MARKERS:
+            marks = _markers_of(path, tg, cut is not None)
+            continue
         chans = {c.name: c for c in tg.channels()}
         if layout.TIME in chans:
             time = np.asarray(chans[layout.TIME][:], dtype=np.float64)
@@ -217,7 +267,7 @@ def read_recording(path, warn=_warn_stderr) -> Recording:
     if not groups or (cut is not None and not any(g.time.size for g in groups.values())):
         what = "no complete row" if cut is not None else "no groups"
         raise RecordingError(f"{path}: TDMS file with {what}: not a recording of the TDMS layout")
-    recording = Recording(path, dict(tdms.properties), groups)
+    recording = Recording(path, dict(tdms.properties), groups, markers=marks)
     ends = [g.time[-1] for g in groups.values() if g.time.size]
     if cut is not None:
         missing, segment = cut

@@ -14,7 +14,9 @@ group whose rows are evenly spaced from the first to the last (one grid segment)
 ``time_track()`` equals ``Time`` wherever a reader finds them; a file cut short has none, and
 its ``Time`` channels still hold every row's time. The grid segments themselves (start, period)
 are found from the ``Time`` data and written as they change, as the group property ``grid`` and
-the root properties of ``layout.GRID_PROPERTIES``.
+the root properties of ``layout.GRID_PROPERTIES``. The groups of ``layout.UNGRIDDED_GROUPS`` (the
+user's markers) are written like the others, in the same segments, but never get grid or
+waveform properties.
 
 Each segment goes to the file in one write of its complete bytes. When a write fails (a full
 disk), the file is cut back to its last complete segment, so it stays readable, the sink writes
@@ -108,7 +110,7 @@ class TdmsSink:
         self._start = _utc64(root_properties["start_time"])
         self._buffers: dict = {g: [] for g in channels}
         self._started: set = set()
-        self._grids = {g: GridSegments() for g in channels}
+        self._grids = {g: GridSegments() for g in channels if g not in layout.UNGRIDDED_GROUPS}
         self._grid_written: dict = {}
         self._flush_every_s = flush_every_s
         self._min_data_s = min_data_s
@@ -172,7 +174,8 @@ class TdmsSink:
             t_s = np.concatenate([p[0] for p in parts])
             if len(t_s):
                 until_s = max(until_s or 0.0, float(t_s[-1]))
-            self._grids[group].add(t_s)
+            if group in self._grids:
+                self._grids[group].add(t_s)
             objects.append(self._channel(group, layout.TIME, t_s, {}))
             for i, (name, extra) in enumerate(self._channels[group]):
                 data = np.concatenate([np.asarray(p[1][i]) for p in parts])
