@@ -26,6 +26,7 @@ def run_recording(port: str, out: Path, settings, *, raw: Path | None, live: boo
     from host.link.open import open_port
     from host.link.session import Session
     from host.recording.live import LiveDisplay
+    from host.recording.marker_input import marker_reader
     from host.recording.recorder import Recorder
 
     O.check_output(out, force)
@@ -39,7 +40,10 @@ def run_recording(port: str, out: Path, settings, *, raw: Path | None, live: boo
         raw_file = stack.enter_context(open(raw, "wb", buffering=0)) if raw is not None else None
         session = Session(device, raw=raw_file)
         view = display if display is not None else stack.enter_context(LiveDisplay(live))
-        return Recorder(session, out, settings, display=view).run()
+        recorder = Recorder(session, out, settings, display=view)
+        if display is None:
+            view.keys = stack.enter_context(marker_reader(recorder.add_marker, view.shows_table))
+        return recorder.run()
 
 
 def evaluation_of(*, weights, rh, hold, zones, draws, calibration):
@@ -81,7 +85,8 @@ def record(
     meta_file: O.MetaFile = None,
     raw: Annotated[Path | None, typer.Option(metavar="FILE", show_default=False,
                                              help="Also save every byte received as a raw capture.")] = None,
-    no_live: Annotated[bool, typer.Option("--no-live", help="Plain periodic lines instead of the live table.")] = False,
+    no_live: Annotated[bool, typer.Option("--no-live", help="Plain periodic lines instead of the live table; each "
+                                                            "line on stdin is a marker (in the live table: the m key).")] = False,
     force: O.Force = False,
 ) -> None:
     """Record sensor data and comfort values from a manikin into a TDMS file."""

@@ -25,10 +25,13 @@ class ProgressDisplay:
     def __init__(self, progress, duration_s: float | None):
         self._progress = progress
         self._task = progress.add_task("replaying", total=duration_s)
+        self.keys = None  # the marker keys (host.recording.marker_input.KeyMarkers) while they are read
 
     def update(self, state) -> None:
+        typing = self.keys is not None and self.keys.draft is not None
+        what = f"marker> {self.keys.draft}_" if typing else (self.keys.notice if self.keys is not None else "")
         self._progress.update(self._task, completed=state.t_s,
-                              description=f"replaying  t={state.t_s:,.0f} s  PMV={state.pmv:+.2f}")
+                              description=f"replaying  t={state.t_s:,.0f} s  PMV={state.pmv:+.2f}  {what}".rstrip())
 
 
 def _grid(text: str | None) -> float | None:
@@ -43,14 +46,19 @@ def _grid(text: str | None) -> float | None:
         raise BadInput(f"--grid: {exc}") from None
 
 
-def replay_source(directory: Path, out: Path, settings, options, *, force: bool, display=None):
+def replay_source(directory: Path, out: Path, settings, options, *, force: bool, display=None,
+                  read_markers: bool = False):
     """Replay ``directory`` (``tools.cfd_shim.SourceOptions`` ``options``) into ``out`` with the
-    recorder's ``settings``; returns the recorder's Result."""
+    recorder's ``settings``; returns the recorder's Result. With ``read_markers`` markers are
+    read from the terminal (the m key) or stdin while it runs (host.recording.marker_input)."""
+    import contextlib
     import signal
+    import sys
 
     from host.errors import BadInput
     from host.link.inprocess import InProcessPort
     from host.link.session import Session
+    from host.recording.marker_input import marker_reader
     from host.recording.recorder import Recorder
     from tools.cfd_shim import Shim, open_source
     from tools.file_errors import FileLineError
@@ -65,8 +73,13 @@ def replay_source(directory: Path, out: Path, settings, options, *, force: bool,
         raise BadInput(str(exc)) from None
     settings.properties = {**source.properties, **settings.properties}
     port = InProcessPort(shim, f"cfd://{directory}")
+    recorder = Recorder(Session(port), partial, settings, display=display)
     try:
-        result = Recorder(Session(port), partial, settings, display=display).run()
+        reader = marker_reader(recorder.add_marker, sys.stdout.isatty()) if read_markers else contextlib.nullcontext()
+        with reader as keys:
+            if display is not None and hasattr(keys, "draft"):
+                display.keys = keys
+            result = recorder.run()
     except FileLineError as exc:
         partial.unlink(missing_ok=True)
         raise BadInput(f"{exc} (nothing written)") from None
@@ -138,7 +151,7 @@ def replay(
     columns = (TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn())
     with Progress(*columns, transient=False) as progress:
         result = replay_source(export, out, settings, options, force=force,
-                               display=ProgressDisplay(progress, duration))
+                               display=ProgressDisplay(progress, duration), read_markers=True)
     for text in result.device_log:
         typer.echo(f"device: {text}", err=True)
     typer.echo(f"{result.path}: {result.t_s:,.0f} s of simulation time, {result.frames:,} frames "

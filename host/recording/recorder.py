@@ -52,25 +52,37 @@ class Settings:
     evaluation: EvaluationOptions = field(default_factory=EvaluationOptions)
 
 
+FAULTY_STATUS = {C.ST_FAULT: "fault", C.ST_NOT_READY: "not ready"}  # channel status -> words (layout's labels)
+
+
 @dataclass
 class LiveState:
-    """The latest values, for the live display."""
+    """The latest values, for the live display and the dashboard: plain Python and numpy values,
+    written by the recorder's thread only (read them, never change them). Values are those the
+    evaluation uses (calibration corrections applied); NaN or None until they arrive."""
 
-    t_s: float = 0.0
+    t_s: float = 0.0  # device time of the latest row, s (the recording's time axis)
     probe_names: list = field(default_factory=list)
-    v_m_s: np.ndarray | None = None
-    ta_c: np.ndarray | None = None
+    v_m_s: np.ndarray | None = None  # per probe, m/s
+    ta_c: np.ndarray | None = None  # per probe, °C
     t_op_c: float = float("nan")
     rh_pct: float = float("nan")
     pmv: float = float("nan")
     ppd: float = float("nan")
-    dr_pct: np.ndarray | None = None
-    fault_flags: int = 0
+    dr_pct: np.ndarray | None = None  # per probe, %
+    tu_pct: np.ndarray | None = None  # turbulence intensity per probe over the Tu window, %
+    tr_c: float = float("nan")  # mean radiant temperature, °C (seed paper eqs. (7)-(8))
+    tc_names: list = field(default_factory=list)  # thermocouple body sites, in the file's order
+    tc_c: np.ndarray | None = None  # per thermocouple, °C
+    fault_flags: int = 0  # the device's STATUS fault classes (protocol.constants.FAULT_NAMES bits)
+    channel_faults: dict = field(default_factory=dict)  # channel name -> (status words, since t_s)
     frames_per_s: float = 0.0
     lost_frames: int = 0
     crc_errors: int = 0
     restarts: int = 0
     duration_s: float | None = None
+    out_path: str = ""  # the TDMS file being written
+    started_wall_s: float = 0.0  # host clock (time.time()) when the recording started
     markers: list = field(default_factory=list)  # (t_s, text) of every marker written, in order
 
 
@@ -106,7 +118,7 @@ class Recorder:
         self.out = Path(out)
         self.settings = settings
         self.display = display
-        self.live = LiveState(duration_s=settings.duration_s)
+        self.live = LiveState(duration_s=settings.duration_s, out_path=str(self.out), started_wall_s=time.time())
         self._sink: TdmsSink | None = None
         self._evaluator = None
         self._pressure_pa = settings.pressure_pa
@@ -128,6 +140,8 @@ class Recorder:
         self.info = info
         self.map = ChannelMap.from_device(info, self.session.port.name)
         self.live.probe_names = self.map.probe_names
+        self.live.tc_names = self.map.tc_names
+        self._slot_names = self._names_by_slot(info)
         source = _source_of(info.board)
         # a simulation's device time is the absolute simulation time: keep it as the recording's time
         self.assembler = Assembler(info, origin_us=0 if source == layout.SOURCE_SIMULATION else None)
@@ -286,6 +300,33 @@ class Recorder:
             self.assembler.restart()
             self.session.start()
 
+    @staticmethod
+    def _names_by_slot(info) -> dict:
+        return {g: np.array([c.name for c in info.group_channels(g)], dtype=object) for g in info.groups}
+
+    def _note_faults(self, rows: Rows) -> None:
+        """Channels whose latest sample has a fault or not-ready status, by name, since when."""
+        names = self._slot_names.get(rows.group)
+        if names is None or rows.status.shape[1] != len(names):
+            return
+        last = rows.status[-1]
+        faults = self.live.channel_faults
+        group_names = set(names.tolist())
+        bad = np.flatnonzero((last == C.ST_FAULT) | (last == C.ST_NOT_READY))
+        now = {}
+        for slot in bad:
+            words = FAULTY_STATUS[int(last[slot])]
+            name = names[slot]
+            kept = faults.get(name)
+            if kept is not None and kept[0] == words:
+                now[name] = kept
+            else:
+                run = rows.status[:, slot] == last[slot]
+                first = len(run) - int(np.argmin(run[::-1])) if not run.all() else 0
+                now[name] = (words, float(rows.t_s[first]))
+        if now or any(n in group_names for n in faults):
+            self.live.channel_faults = {**{n: v for n, v in faults.items() if n not in group_names}, **now}
+
     def _use_table(self, info) -> None:
         """Go on with the channel table ``info``: the same table, or one that puts the same
         channels into the file (other slots); another set of channels ends the recording."""
@@ -296,6 +337,7 @@ class Recorder:
                                 f"({_table_change(self.info, info)}); everything before is in {self.out}")
             self.map = new_map
         self.info = info
+        self._slot_names = self._names_by_slot(info)
         for group in info.groups.values():
             self.assembler.set_rate(group.group, group.rate_hz)
 
@@ -311,6 +353,7 @@ class Recorder:
         if len(rows.t_s) == 0:
             return
         m, sink, t = self.map, self._sink, rows.t_s
+        self._note_faults(rows)
         if rows.group in m.unidentified:
             sink.add(m.unidentified_group(rows.group), t, [rows.values[:, c.slot] for c in m.unidentified[rows.group]])
         if rows.group == m.fast_group:
@@ -351,6 +394,7 @@ class Recorder:
             self._evaluator.add_slow(t, op + cor[layout.OPERATIVE_TEMPERATURE][0],
                                      rh + cor[layout.HUMIDITY][0], tc + cor[layout.THERMOCOUPLES])
             self.live.t_op_c, self.live.rh_pct = float(op[-1]), float(rh[-1])
+            self.live.tc_c = tc[-1] + cor[layout.THERMOCOUPLES]
         self.live.t_s = max(self.live.t_s, float(t[-1]))
         self._write_comfort(final=False)
 
@@ -363,6 +407,7 @@ class Recorder:
         write_block(self._sink, block, up_to_s=self.settings.duration_s)
         self.live.pmv, self.live.ppd = float(block.pmv[-1]), float(block.ppd[-1])
         self.live.dr_pct = block.dr_pct[-1]
+        self.live.tu_pct, self.live.tr_c = block.tu_pct[-1], float(block.tr_c[-1])
 
     def _write_markers(self, markers: list) -> None:
         if not markers:
