@@ -135,3 +135,19 @@ def test_evaluate_and_export_keep_the_markers(marked, tmp_path):
     table = pq.read_table(tmp_path / "pq" / "Markers.parquet")
     assert table.column_names == ["Time [s]", "Text"]
     assert list(zip(table.column(0).to_pylist(), table.column(1).to_pylist())) == stamped
+
+
+def test_report_and_compare_list_the_markers_literally(marked, tmp_path):
+    """report.md and compare.md: a Markers table whose text is Markdown-literal ("|", "<", "*" of
+    the second marker escaped, host/analysis/markdown.py); the PNGs are drawn with the lines."""
+    out, stamped, _ = marked
+    code, _, stderr = tcm_here("report", out, "--out", tmp_path / "report")
+    assert code == 0, stderr
+    report = (tmp_path / "report" / "report.md").read_text(encoding="utf-8")
+    assert "## Markers" in report
+    assert r"| HVAC to 22 °C \| fan \<3\>, \"auto\" |".replace(r"\"", '"') in report
+    assert f"| {stamped[0][0]:,.1f} | door opened |" in report
+    code, _, stderr = tcm_here("compare", out, out, "--out", tmp_path / "compare")
+    assert code == 0, stderr
+    compare = (tmp_path / "compare" / "compare.md").read_text(encoding="utf-8")
+    assert f"| {stamped[2][0]:,.1f} | simulation | seat heating \\*on\\* |" in compare

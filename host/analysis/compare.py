@@ -539,6 +539,11 @@ def markdown(c: Comparison, plots: dict[str, str] | None = None) -> str:
         md.table(END_HEADER, end_rows(c)) if c.end else "No common end time.",
         "",
     ]
+    marks = [(t, "measurement", text) for t, text in c.meas.markers or ()] + [
+        (t, "simulation", text) for t, text in c.sim.markers or ()]
+    if marks:
+        lines += ["## Markers", "", "Drawn on the time plots in the colour of their source.", "",
+                  md.table(("time (s)", "source", "marker"), [[f"{t:,.1f}", src, text] for t, src, text in sorted(marks)]), ""]
     not_compared = not_compared_lines(c)
     if not_compared:
         lines += ["## Not compared", ""] + [f"- {md.literal(line)}" for line in not_compared] + [""]
@@ -695,10 +700,11 @@ def write_outputs(c: Comparison, out_dir, force: bool = False) -> list:
 
 
 def _write_all(c: Comparison, outs: OutputSet, plots) -> None:
+    marks = plots.marker_style(c.meas.markers, plots.MEAS_COLOR) + plots.marker_style(c.sim.markers, plots.SIM_COLOR)
     plots.velocity_window(outs.temp("velocity.png"), c.velocity_traces, c.probes, c.window,
-                          (c.meas.path.name, c.sim.path.name))
+                          (c.meas.path.name, c.sim.path.name), markers=marks)
     plots.pmv_compare(outs.temp("pmv.png"), c.pmv_meas, c.pmv_sim, c.threshold,
-                      c.neutral_meas, c.neutral_sim)
+                      c.neutral_meas, c.neutral_sim, markers=marks)
     temp_diffs = [d for d in c.diffs if d.unit in ("C", "degC", "°C")]
     tags = {layout.AIR_TEMPERATURE: "probe air", layout.HUMIDITY: "humidity probe", layout.EQUIVALENT_TEMPERATURE: "teq"}
     plots.rmse_bars(outs.temp("temperature_rmse.png"),
@@ -709,7 +715,7 @@ def _write_all(c: Comparison, outs: OutputSet, plots) -> None:
     names = list(c.teq_traces)
     plots_equivalent.equivalent_compare(outs.temp("equivalent.png"), names,
                                         {n: c.teq_traces[n][0] for n in names},
-                                        {n: c.teq_traces[n][1] for n in names}, A.zone_limits(c.meas))
+                                        {n: c.teq_traces[n][1] for n in names}, A.zone_limits(c.meas), markers=marks)
     outs.temp_text(MARKDOWN_NAME, markdown(c, PLOT_NAMES))
     outs.temp_text(CSV_NAME, csv_text(c))
 

@@ -2,7 +2,8 @@
 
 matplotlib is imported inside the functions so that importing the CLI stays fast. Every function
 writes one PNG to ``path`` and returns the path. Conventions: measurement blue, simulation orange,
-time in s on the x axis, units in every axis label.
+time in s on the x axis, units in every axis label. The time plots take ``markers``, the user's
+markers as ``(t_s, text, colour)`` (:func:`marker_style`), drawn as labelled vertical lines.
 """
 from __future__ import annotations
 
@@ -36,6 +37,35 @@ def _figure(w, h, **kw):
 def _save(fig, path):
     fig.savefig(path, format="png", dpi=DPI)
     return path
+
+
+MARKER_COLOR = "0.2"  # a report's markers; a comparison's take their source's colour
+MARKER_LABEL_CHARS = 40  # longer texts are shortened on the plots (whole in the Markdown)
+
+
+def marker_style(markers, color=MARKER_COLOR) -> list:
+    """A recording's markers ``[(t_s, text)]`` (or None) as the plots take them."""
+    return [(t, text, color) for t, text in markers or ()]
+
+
+def draw_markers(axes, markers, labelled=None) -> None:
+    """Each marker as a dash-dotted vertical line on every axes of ``axes`` where its time is
+    inside the axes' time range (which it does not change), its text written along the line at
+    the top of the axes in ``labelled`` (default: the first)."""
+    axes = [ax for ax in axes if ax.get_visible()]
+    labelled = axes[:1] if labelled is None else [ax for ax in labelled if ax.get_visible()]
+    for ax in axes:
+        lo, hi = ax.get_xlim()
+        for t, text, color in markers:
+            if not lo <= t <= hi:
+                continue
+            ax.axvline(t, color=color, ls="-.", lw=0.9, zorder=4)
+            if ax in labelled:
+                short = text if len(text) <= MARKER_LABEL_CHARS else text[:MARKER_LABEL_CHARS - 1] + "…"
+                ax.annotate(short, xy=(t, 0.97), xycoords=("data", "axes fraction"), rotation=90, ha="right",
+                            va="top", fontsize=7, color=color, zorder=6,  # above a legend
+                            bbox={"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.75})
+        ax.set_xlim(lo, hi)
 
 
 def _grid(n, max_cols=4):
@@ -94,7 +124,7 @@ def _no_data(ax, text="no data"):
 # --------------------------------------------------------------------------- compare
 
 
-def velocity_window(path, traces, probes, window, labels=("measurement", "simulation")):
+def velocity_window(path, traces, probes, window, labels=("measurement", "simulation"), markers=()):
     """Small multiples: velocity of each probe over the window, both sources.
 
     ``traces[probe] = (t_meas, v_meas, t_sim, v_sim)``.
@@ -117,6 +147,7 @@ def velocity_window(path, traces, probes, window, labels=("measurement", "simula
         label_panel(ax, k, nrows, ncols, len(probes), p, "velocity (m/s)")
     handles, lbls = axes.flat[0].get_legend_handles_labels()
     fig.legend(handles, lbls, loc="outside lower center", ncols=2, frameon=False)
+    draw_markers(axes.flat, markers, labelled=axes[0])
     w1 = "end" if not math.isfinite(window[1]) else f"{window[1]:g} s"
     fig.suptitle(f"Air velocity per probe, window {window[0]:g} s to {w1}")
     return _save(fig, path)
@@ -131,7 +162,7 @@ def _neutral_marker(ax, t, color, label, side="left"):
                 rotation=90, ha="right" if side == "left" else "left", va="bottom", fontsize=8, color=color)
 
 
-def pmv_compare(path, meas, sim, threshold=0.0, neutral_meas=None, neutral_sim=None):
+def pmv_compare(path, meas, sim, threshold=0.0, neutral_meas=None, neutral_sim=None, markers=()):
     """PMV over time of both sources, the neutral threshold and the time each first reaches it."""
     fig = _figure(8.5, 4.4, layout="constrained")
     ax = fig.subplots()
@@ -150,6 +181,7 @@ def pmv_compare(path, meas, sim, threshold=0.0, neutral_meas=None, neutral_sim=N
     h, lbl = ax.get_legend_handles_labels()
     ax.legend(h + _band_patches(PMV_BANDS, "|PMV| <"), lbl + [f"ISO 7730 cat. {n}: |PMV| < {x:g}" for x, n in PMV_BANDS],
               loc="upper left", fontsize=8)
+    draw_markers((ax,), markers)
     return _save(fig, path)
 
 
@@ -200,7 +232,7 @@ def _band_patches(bands, unit_text):
     return [Patch(color=BAND_COLORS[n], label=f"cat. {n}: {unit_text} {lim:g}") for lim, n in bands]
 
 
-def velocities(path, t, channels: dict, title="Air velocity per probe", mean_s=10.0):
+def velocities(path, t, channels: dict, title="Air velocity per probe", mean_s=10.0, markers=()):
     """Small multiples: velocity of each probe over the whole recording.
 
     Long traces show the samples faintly and, on top, their means over ``mean_s`` seconds.
@@ -236,11 +268,12 @@ def velocities(path, t, channels: dict, title="Air velocity per probe", mean_s=1
     if names:
         handles, lbls = axes.flat[0].get_legend_handles_labels()
         fig.legend(handles, lbls, loc="outside lower center", ncols=2, frameon=False)
+    draw_markers(axes.flat, markers, labelled=axes[0])
     fig.suptitle(title)
     return _save(fig, path)
 
 
-def temperatures(path, air=None, thermocouples=None, operative=None):
+def temperatures(path, air=None, thermocouples=None, operative=None, markers=()):
     """Three stacked panels: probe air temperatures, thermocouples, operative temperature.
 
     Each argument is ``(t, {name: values})`` or None.
@@ -279,6 +312,7 @@ def temperatures(path, air=None, thermocouples=None, operative=None):
                 ax.set_title(f"{title} ({block:g} s means)", fontsize=10, loc="left")
             ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
     axes[-1].set_xlabel("time (s)")
+    draw_markers(axes, markers)
     fig.suptitle("Temperatures")
     return _save(fig, path)
 
@@ -299,7 +333,7 @@ def _shade_false(ax, t, ok, label):
         first = False
 
 
-def pmv_ppd(path, t, pmv, ppd, applicable=None, neutral=None):
+def pmv_ppd(path, t, pmv, ppd, applicable=None, neutral=None, markers=()):
     """PMV (ISO 7730 category bands A/B/C shaded) and PPD over time."""
     fig = _figure(9.5, 6.5, layout="constrained")
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
@@ -328,10 +362,11 @@ def pmv_ppd(path, t, pmv, ppd, applicable=None, neutral=None):
     ax2.grid(alpha=0.3)
     ax2.legend(fontsize=7, loc="upper right")
     ax2.set_title("PPD (bands: PPD < 6 / 10 / 15 %)", fontsize=10, loc="left")
+    draw_markers((ax1, ax2), markers)
     return _save(fig, path)
 
 
-def draught(path, t, channels: dict):
+def draught(path, t, channels: dict, markers=()):
     """DR per probe over time with the ISO 7730 DR category bands."""
     fig = _figure(9.5, 4.8, layout="constrained")
     ax = fig.subplots()
@@ -349,4 +384,5 @@ def draught(path, t, channels: dict):
     h, lbl = ax.get_legend_handles_labels()
     ax.legend(h + _band_patches(DR_BANDS, "DR <"), lbl + [f"cat. {n}: DR < {x:g} %" for x, n in DR_BANDS],
               fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
+    draw_markers((ax,), markers)
     return _save(fig, path)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from comfort.equivalent import ZONE_NAMES
-from host.analysis.plots import MEAS_COLOR, SIM_COLOR, _figure, _grid, _no_data, _save, label_panel
+from host.analysis.plots import MEAS_COLOR, SIM_COLOR, _figure, _grid, _no_data, _save, draw_markers, label_panel
 
 #: Zone colours, too cold .. too hot (blue to red; neutral green).
 ZONE_COLORS = ("#9ecae1", "#d5e8f3", "#b7e4b0", "#fbe3c4", "#f4a582")
@@ -31,7 +31,8 @@ def _zone_patches(limits):
     return [Patch(color=c) for c in ZONE_COLORS], labels
 
 
-def equivalent_over_time(path, t, channels: dict, limits=None, title="Equivalent temperature per body segment"):
+def equivalent_over_time(path, t, channels: dict, limits=None, title="Equivalent temperature per body segment",
+                         markers=()):
     """teq of every segment (thin lines) and of the whole body (thick black) over time, with the
     zone bands of the whole-body limits."""
     fig = _figure(10.0, 5.2, layout="constrained")
@@ -56,6 +57,7 @@ def equivalent_over_time(path, t, channels: dict, limits=None, title="Equivalent
     ax.set_title(title)
     ax.grid(alpha=0.3, zorder=1)
     _legend_with_zones(ax, limits)
+    draw_markers((ax,), markers)
     return _save(fig, path)
 
 
@@ -104,7 +106,7 @@ def zone_diagram(path, names, times, teq, u95, limits, season="?"):
     return _save(fig, path)
 
 
-def equivalent_compare(path, names, meas, sim, limits=None):
+def equivalent_compare(path, names, meas, sim, limits=None, markers=()):
     """Small multiples: teq of each segment over time, measurement and simulation.
 
     ``meas[name] = (t, teq)``, ``sim[name] = (t, teq)``.
@@ -130,5 +132,6 @@ def equivalent_compare(path, names, meas, sim, limits=None):
         _no_data(axes.flat[0], "no common equivalent temperature")
     handles, lbls = axes.flat[0].get_legend_handles_labels()
     fig.legend(handles, lbls, loc="outside lower center", ncols=2, frameon=False)
+    draw_markers(axes.flat, markers, labelled=axes[0])
     fig.suptitle("Equivalent temperature per body segment, measurement and simulation (zones of ISO 14505-2)")
     return _save(fig, path)

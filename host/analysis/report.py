@@ -8,8 +8,8 @@ uncertainty, the time to neutral (first PMV >= 0, with the rules broken at that 
 it, and the time the whole-body equivalent temperature enters its neutral zone), the share of
 time PMV applies and why it does not (each rule with its intervals), the substitutions for
 failed sensors, where DR is outside its model's range, the equivalent temperature per segment,
-the ISO 7726 instrument check, the PMV category shares, the link statistics of the root
-properties and the lost rows per group. Nothing is computed anew: every comfort value is read
+the ISO 7726 instrument check, the PMV category shares, the user's markers (also drawn on every
+time plot), the link statistics of the root properties and the lost rows per group. Nothing is computed anew: every comfort value is read
 from the recording's comfort groups (written by ``comfort.evaluate`` in record/replay/evaluate).
 """
 from __future__ import annotations
@@ -232,6 +232,8 @@ def markdown(s: Summary, plots: dict[str, str] | None = None) -> str:
                   md.table(SG.HEADER, SG.rows(s.segments)), ""]
     if s.instruments:
         lines += [f"## Instrument check ({I.CLAUSE})", "", md.table(I.TABLE_HEADER, I.table_rows(s.instruments)), ""]
+    if rec.markers:
+        lines += ["## Markers", "", md.table(("time (s)", "marker"), [[f"{t:,.1f}", text] for t, text in rec.markers]), ""]
     lines += ["## Link", ""]
     link = [f"{k.replace('_', ' ')}: {p(k, '?')}" for k in LINK_PROPERTIES]
     lines.append("- " + "; ".join(link))
@@ -270,6 +272,7 @@ def write_report(rec: Recording, out_dir, force: bool = False, zone_times=None) 
     s = summarize(rec)
     outs = OutputSet(out_dir, [REPORT_NAME, *PLOT_NAMES.values()], force=force, error=ReportError)
     outs.check()
+    marks = plots.marker_style(rec.markers)
     try:
         vel = _group_data(rec, layout.VELOCITY)
         tu_window = rec.prop("tu_window_s", 10.0)
@@ -278,9 +281,11 @@ def write_report(rec: Recording, out_dir, force: bool = False, zone_times=None) 
         except (TypeError, ValueError):
             tu_window = 10.0
         plots.velocities(outs.temp("velocity.png"), *(vel if vel else (np.empty(0), {})),
-                         title=f"Air velocity per probe ({rec.source}, {rec.path.name})", mean_s=tu_window)
+                         title=f"Air velocity per probe ({rec.source}, {rec.path.name})", mean_s=tu_window,
+                         markers=marks)
         plots.temperatures(outs.temp("temperatures.png"), _group_data(rec, layout.AIR_TEMPERATURE),
-                           _group_data(rec, layout.THERMOCOUPLES), _group_data(rec, layout.OPERATIVE_TEMPERATURE))
+                           _group_data(rec, layout.THERMOCOUPLES), _group_data(rec, layout.OPERATIVE_TEMPERATURE),
+                           markers=marks)
         c = rec.group(layout.COMFORT)
         nan = np.full(c.time.shape, np.nan) if c is not None else np.empty(0)
         t = c.time if c is not None else np.empty(0)
@@ -288,17 +293,18 @@ def write_report(rec: Recording, out_dir, force: bool = False, zone_times=None) 
                       c["PMV"] if c is not None and "PMV" in c else nan,
                       c["PPD"] if c is not None and "PPD" in c else nan,
                       c["PMV applicable"] if c is not None and "PMV applicable" in c else None,
-                      s.neutral_s)
+                      s.neutral_s, markers=marks)
         dr = _group_data(rec, layout.DRAUGHT)
         if dr:
             dr = dr[0], {k: v for k, v in dr[1].items() if k in layout.value_channels(dr[1])}
-        plots.draught(outs.temp("draught.png"), *(dr if dr else (np.empty(0), {})))
+        plots.draught(outs.temp("draught.png"), *(dr if dr else (np.empty(0), {})), markers=marks)
         eq = rec.group(layout.EQUIVALENT_TEMPERATURE)
         limits = A.zone_limits(rec)
         names = SG.segment_channels(rec)
         plots_equivalent.equivalent_over_time(outs.temp("equivalent.png"), eq.time if eq else np.empty(0),
                                               {n: eq[n] for n in names} if eq else {}, limits,
-                                              title=f"Equivalent temperature per body segment ({rec.source})")
+                                              title=f"Equivalent temperature per body segment ({rec.source})",
+                                              markers=marks)
         times = list(zone_times) if zone_times else SG.default_times(rec)
         names, at, teq, u95 = SG.at_times(rec, times)
         plots_equivalent.zone_diagram(outs.temp("zones.png"), names, at, teq, u95, limits,

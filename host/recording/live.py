@@ -115,7 +115,7 @@ def _thermocouples(state) -> list:
     finite = finite[np.isfinite(finite)]
     mean = float(finite.mean()) if finite.size else float("nan")
     return [_item("TC min", Text.assemble(f"{_fmt(low, 1)} °C ", _site(cold))),
-            _item("mean", _fmt(mean, 1), "°C"), _item("max", Text.assemble(f"{_fmt(high, 1)} °C ", _site(warm)))]
+            _item("max", Text.assemble(f"{_fmt(high, 1)} °C ", _site(warm))), _item("mean", _fmt(mean, 1), "°C")]
 
 
 def _probe_summary(state) -> list:
