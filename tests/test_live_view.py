@@ -1,6 +1,7 @@
 """The terminal view of a recording (host/recording/live.py) at 160x50, 80x24 and 12 rows, rendered
 by rich into a recording Console: every line fits, whole items are dropped by priority, nothing
-is cut in the middle of a value, and device names stay text (never markup). And the faulty
+is cut in the middle of a value, and device names stay text (never markup); a tall terminal also
+shows every thermocouple. And the faulty
 channels by name, as the recorder finds them in the stream's per-channel status."""
 import io
 import time
@@ -24,7 +25,7 @@ def _state() -> LiveState:
     return LiveState(
         t_s=1234.5, duration_s=3600.0, probe_names=PROBES, v_m_s=np.linspace(0.05, 0.3, 8),
         ta_c=np.linspace(18, 24, 8), t_op_c=21.34, rh_pct=40.2, pmv=-0.52, ppd=10.6, dr_pct=np.linspace(3, 20, 8),
-        tu_pct=np.linspace(10, 40, 8), tr_c=20.71, tc_names=SITES, tc_c=np.r_[15.0, np.full(30, 22.0), 30.0],
+        tu_pct=np.linspace(10, 40, 8), tr_c=20.71, tc_names=SITES, tc_c=np.r_[15.0, np.full(30, 21.0), 30.0],
         out_path="runs/heatup-07.tdms", started_wall_s=NOW_S - 500, markers=[(100.0, "door [i]opened")],
         channel_faults={"Site 3": ("fault", 12.0), "Neck left": ("not ready", 40.0), "Site 7": ("fault", 50.0)},
         fault_flags=3, frames_per_s=118.4)
@@ -41,13 +42,14 @@ def _screen(width: int, height: int) -> list[str]:
 
 # every value of _state() as the view writes it; at each size each one is there whole or not at all
 VALUES = ["1,234 s of 3,600 s", "0:08:20", "14:02:11", "PMV -0.52", "PPD 10.6 %", "operative 21.3 °C",
-          "tr 20.7 °C", "RH 40.2 %", "TC min 15.0 °C ([bold]cold foot[/bold])", "mean 22.0 °C",
+          "tr 20.7 °C", "RH 40.2 %", "TC min 15.0 °C ([bold]cold foot[/bold])", "mean 21.1 °C",
           "max 30.0 °C ([red]warm head)", "Site 3 (fault since 12 s)", "last marker 100.0 s: door [i]opened",
           "file runs/heatup-07.tdms", "frames/s 118"]
 
 
 @pytest.mark.parametrize("width, height, must", [
-    (160, 50, VALUES + ["Neck left (not ready since 40 s)", "Site 7 (fault since 50 s)", "Tu (%)"]),
+    (160, 50, VALUES + ["Neck left (not ready since 40 s)", "Site 7 (fault since 50 s)", "Tu (%)",
+                        "thermocouples (°C)", "Site 17                   21.0", "[red]warm head            30.0"]),
     (80, 24, VALUES[:9] + VALUES[10:13] + ["+2 more", "file runs/heatup-07.tdms", "Tu (%)", "Lower leg right"]),
     (80, 12, ["1,234 s of 3,600 s", "PMV -0.52", "tr 20.7 °C", "TC min 15.0 °C", "max 30.0 °C",
               "Tu max 40 % (Lower leg right)", "Site 3 (fault since 12 s)", "last marker 100.0 s"]),
@@ -75,7 +77,7 @@ def test_a_value_is_never_cut_at_any_width():
             assert len(lines) <= height and all(len(line) <= width for line in lines), (width, height)
             text = "\n".join(lines)
             for value, part in (("1,234 s of 3,600 s", "3,600"), ("tr 20.7 °C", "20.7"), ("PPD 10.6 %", "10.6"),
-                                ("mean 22.0 °C", "22.0"), ("frames/s 118", "118")):
+                                ("mean 21.1 °C", "21.1"), ("frames/s 118", "118")):
                 assert (value in text) == (part in text), (width, height, value)
 
 

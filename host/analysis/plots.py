@@ -48,23 +48,33 @@ def marker_style(markers, color=MARKER_COLOR) -> list:
     return [(t, text, color) for t, text in markers or ()]
 
 
-def draw_markers(axes, markers, labelled=None) -> None:
+def _label_chars(ax, fontsize: float) -> int:
+    """How many characters of a label written along a vertical line fit the axes' height."""
+    height_pt = ax.get_position().height * ax.figure.get_figheight() * 72.0
+    return max(8, int(0.85 * height_pt / (0.62 * fontsize)))
+
+
+def draw_markers(axes, markers, labelled=None, fontsize: float = 7.0) -> None:
     """Each marker as a dash-dotted vertical line on every axes of ``axes`` where its time is
-    inside the axes' time range (which it does not change), its text written along the line at
-    the top of the axes in ``labelled`` (default: the first)."""
+    inside the axes' time range (which it does not change), its text written along the line from
+    the top of the axes in ``labelled`` (default: the first), shortened with "…" to the axes'
+    height (and to MARKER_LABEL_CHARS); the labels never move the layout."""
     axes = [ax for ax in axes if ax.get_visible()]
     labelled = axes[:1] if labelled is None else [ax for ax in labelled if ax.get_visible()]
     for ax in axes:
         lo, hi = ax.get_xlim()
+        room = min(MARKER_LABEL_CHARS, _label_chars(ax, fontsize))
         for t, text, color in markers:
             if not lo <= t <= hi:
                 continue
             ax.axvline(t, color=color, ls="-.", lw=0.9, zorder=4)
             if ax in labelled:
-                short = text if len(text) <= MARKER_LABEL_CHARS else text[:MARKER_LABEL_CHARS - 1] + "…"
-                ax.annotate(short, xy=(t, 0.97), xycoords=("data", "axes fraction"), rotation=90, ha="right",
-                            va="top", fontsize=7, color=color, zorder=6,  # above a legend
-                            bbox={"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.75})
+                short = text if len(text) <= room else text[:room - 1] + "…"
+                label = ax.annotate(short, xy=(t, 0.97), xycoords=("data", "axes fraction"), rotation=90,
+                                    ha="right", va="top", fontsize=fontsize, color=color, zorder=6,  # above a legend
+                                    annotation_clip=True, clip_on=True,
+                                    bbox={"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none", "alpha": 0.75})
+                label.set_in_layout(False)
         ax.set_xlim(lo, hi)
 
 

@@ -26,7 +26,7 @@ def run_recording(port: str, out: Path, settings, *, raw: Path | None, live: boo
     from host.link.open import open_port
     from host.link.session import Session
     from host.recording.live import LiveDisplay
-    from host.recording.marker_input import marker_reader
+    from host.recording.marker_input import KeyMarkers, marker_reader
     from host.recording.recorder import Recorder
 
     O.check_output(out, force)
@@ -42,7 +42,8 @@ def run_recording(port: str, out: Path, settings, *, raw: Path | None, live: boo
         view = display if display is not None else stack.enter_context(LiveDisplay(live))
         recorder = Recorder(session, out, settings, display=view)
         if display is None:
-            view.keys = stack.enter_context(marker_reader(recorder.add_marker, view.shows_table))
+            reader = stack.enter_context(marker_reader(recorder.add_marker, view.shows_table))
+            view.keys = reader if isinstance(reader, KeyMarkers) else None
         return recorder.run()
 
 

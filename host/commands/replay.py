@@ -58,7 +58,7 @@ def replay_source(directory: Path, out: Path, settings, options, *, force: bool,
     from host.errors import BadInput
     from host.link.inprocess import InProcessPort
     from host.link.session import Session
-    from host.recording.marker_input import marker_reader
+    from host.recording.marker_input import KeyMarkers, marker_reader
     from host.recording.recorder import Recorder
     from tools.cfd_shim import Shim, open_source
     from tools.file_errors import FileLineError
@@ -77,7 +77,7 @@ def replay_source(directory: Path, out: Path, settings, options, *, force: bool,
     try:
         reader = marker_reader(recorder.add_marker, sys.stdout.isatty()) if read_markers else contextlib.nullcontext()
         with reader as keys:
-            if display is not None and hasattr(keys, "draft"):
+            if display is not None and isinstance(keys, KeyMarkers):
                 display.keys = keys
             result = recorder.run()
     except FileLineError as exc:

@@ -7,7 +7,7 @@ The view is made for the terminal it is shown in: lines of items (a label and it
 line keeping the items that fit its width, whole, in order of importance; lines in order of
 importance until the terminal's height is used; the table of the anemometer probes (v, ta, DR,
 Tu) only where all of it fits (its columns dropped from the right when it is too wide), else one
-line of its extremes. Nothing is cut in the middle of a value. Everything a device names
+line of its extremes; then, where the rest of the terminal holds it, every thermocouple. Nothing is cut in the middle of a value. Everything a device names
 (channels, body sites) is a rich Text, never markup.
 """
 from __future__ import annotations
@@ -181,6 +181,30 @@ def _probe_table(state, width: int) -> Table | None:
     return table
 
 
+def _thermocouple_grid(state, width: int, room: int) -> Group | None:
+    """Every thermocouple, "site  value" in columns, with a title line and a blank line above;
+    None unless all of it fits ``width`` x ``room``. A faulty channel is shown reversed."""
+    if state.tc_c is None or not state.tc_names or len(state.tc_c) != len(state.tc_names):
+        return None
+    name_width = max(Text(n).cell_len for n in state.tc_names)
+    cell = name_width + 2 + 6  # the site, two spaces, "-123.4"
+    columns = max(1, (width + len(GAP)) // (cell + len(GAP)))
+    rows = -(-len(state.tc_names) // columns)
+    if cell > width or rows + 2 > room:
+        return None
+    grid = Table.grid(padding=(0, len(GAP), 0, 0))
+    for _ in range(min(columns, len(state.tc_names))):
+        grid.add_column(no_wrap=True)
+    cells = []
+    for name, value in zip(state.tc_names, state.tc_c):
+        text = Text(name, style="reverse" if name in state.channel_faults else "")
+        text.append(" " * (name_width - text.cell_len + 2) + f"{_fmt(value, 1):>6}")
+        cells.append(text)
+    for r in range(rows):
+        grid.add_row(*[cells[c * rows + r] if c * rows + r < len(cells) else Text("") for c in range(columns)])
+    return Group(Text(""), Text("thermocouples (°C)", style=LABEL), grid)
+
+
 def _table_rows(state) -> int:
     return len(state.probe_names) + 3  # header, its rule, the rows, the blank line above
 
@@ -201,7 +225,8 @@ def render(state, keys=None, width: int = 80, height: int = 24, now_s: float | N
     room = height - len(shown)
     table = _probe_table(state, width) if state.probe_names else None
     if table is not None and room >= _table_rows(state):
-        return Group(*shown, Text(""), table)
+        tcs = _thermocouple_grid(state, width, room - _table_rows(state))
+        return Group(*shown, Text(""), table, *([tcs] if tcs is not None else []))
     summary = _fit(_probe_summary(state), width) if state.probe_names else None
     if summary is not None and room >= 1:
         shown.insert(min(3, len(shown)), summary)
