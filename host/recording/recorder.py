@@ -302,17 +302,20 @@ class Recorder:
 
     @staticmethod
     def _names_by_slot(info) -> dict:
-        return {g: np.array([c.name for c in info.group_channels(g)], dtype=object) for g in info.groups}
+        """Per device group: its channel names in slot order, and the same as a set."""
+        names = {g: [c.name for c in info.group_channels(g)] for g in info.groups}
+        return {g: (np.array(n, dtype=object), frozenset(n)) for g, n in names.items()}
 
     def _note_faults(self, rows: Rows) -> None:
         """Channels whose latest sample has a fault or not-ready status, by name, since when."""
-        names = self._slot_names.get(rows.group)
+        names, group_names = self._slot_names.get(rows.group, (None, None))
         if names is None or rows.status.shape[1] != len(names):
             return
         last = rows.status[-1]
-        faults = self.live.channel_faults
-        group_names = set(names.tolist())
         bad = np.flatnonzero((last == C.ST_FAULT) | (last == C.ST_NOT_READY))
+        faults = self.live.channel_faults
+        if not bad.size and not (faults and not group_names.isdisjoint(faults)):
+            return  # the common case: nothing faulty in this group, now or before
         now = {}
         for slot in bad:
             words = FAULTY_STATUS[int(last[slot])]
@@ -324,8 +327,7 @@ class Recorder:
                 run = rows.status[:, slot] == last[slot]
                 first = len(run) - int(np.argmin(run[::-1])) if not run.all() else 0
                 now[name] = (words, float(rows.t_s[first]))
-        if now or any(n in group_names for n in faults):
-            self.live.channel_faults = {**{n: v for n, v in faults.items() if n not in group_names}, **now}
+        self.live.channel_faults = {**{n: v for n, v in faults.items() if n not in group_names}, **now}
 
     def _use_table(self, info) -> None:
         """Go on with the channel table ``info``: the same table, or one that puts the same
