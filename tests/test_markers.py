@@ -31,11 +31,11 @@ def _wait(condition, what: str) -> None:
 
 @pytest.fixture(scope="module")
 def marked(tmp_path_factory):
-    """A 40 s heat-up (device time) with three markers from another thread at about 5, 15 and 25 s,
+    """A 30 s heat-up (device time) with three markers from another thread at about 5, 15 and 25 s,
     and one given an explicit time; what add_marker returned; and the recorder (ended)."""
     out = tmp_path_factory.mktemp("markers") / "marked.tdms"
-    device = open_port("sim://heatup?speed=10", default_speed="max")
-    recorder = Recorder(Session(device), out, Settings(clo=1.0, met=1.1, duration_s=40.0))
+    device = open_port("sim://heatup?speed=20", default_speed="max")
+    recorder = Recorder(Session(device), out, Settings(clo=1.0, met=1.1, duration_s=30.0))
     stamped = []
 
     def operator():
@@ -69,7 +69,7 @@ def test_markers_are_written_at_the_device_time_of_the_latest_row(marked):
     rows = np.concatenate([f[layout.VELOCITY][layout.TIME][:], f[layout.OPERATIVE_TEMPERATURE][layout.TIME][:]])
     times = [t for t, _ in stamped[:3]]
     assert all(np.isin(times, rows)) and times == sorted(times)
-    assert [5.0 <= t for t in times] == [True] * 3 and times[2] < 40.0
+    assert [5.0 <= t for t in times] == [True] * 3 and times[2] <= 30.0
     assert markers(out) == read_recording(out).markers == stamped
     assert recorder.live.markers == stamped
 
@@ -137,7 +137,7 @@ def test_evaluate_and_export_keep_the_markers(marked, tmp_path):
     assert list(zip(table.column(0).to_pylist(), table.column(1).to_pylist())) == stamped
 
 
-def test_report_and_compare_list_the_markers_literally(marked, tmp_path):
+def test_the_report_lists_the_markers_literally(marked, tmp_path):
     """report.md and compare.md: a Markers table whose text is Markdown-literal ("|", "<", "*" of
     the second marker escaped, host/analysis/markdown.py); the PNGs are drawn with the lines."""
     out, stamped, _ = marked
@@ -147,6 +147,10 @@ def test_report_and_compare_list_the_markers_literally(marked, tmp_path):
     assert "## Markers" in report
     assert r"| HVAC to 22 °C \| fan \<3\>, \"auto\" |".replace(r"\"", '"') in report
     assert f"| {stamped[0][0]:,.1f} | door opened |" in report
+
+
+def test_compare_lists_the_markers_of_both_sources(marked, tmp_path):
+    out, stamped, _ = marked
     code, _, stderr = tcm_here("compare", out, out, "--out", tmp_path / "compare")
     assert code == 0, stderr
     compare = (tmp_path / "compare" / "compare.md").read_text(encoding="utf-8")
