@@ -10,6 +10,7 @@ import sys
 
 import typer
 
+from host.commands import campaign as campaign_cmd
 from host.commands import compare as compare_cmd
 from host.commands import demo as demo_cmd
 from host.commands import devices, replay as replay_cmd
@@ -42,6 +43,7 @@ app.command("export")(export_cmd.export)
 app.command("inspect")(inspect_cmd.inspect)
 app.command("ports")(devices.ports)
 app.add_typer(probes_cmd.app, name="probes")
+app.add_typer(campaign_cmd.app, name="campaign")
 app.add_typer(firmware_cmd.app, name="firmware")
 app.command("virtual", epilog=devices.VIRTUAL_EPILOG)(devices.virtual)
 app.command("examples")(demo_cmd.examples)

@@ -6,6 +6,7 @@ Everything is read from the recording's comfort groups (written by ``comfort.eva
   (:func:`not_applicable_lines`, from ``Comfort/Applicability flags``);
 - what stood in for a failed sensor (:func:`substitution_lines`);
 - where DR is outside its own model range, per probe (:func:`draught_lines`);
+- the share of the run where PMV applies (:func:`applicable_share`);
 - the time to neutral: the first PMV >= threshold with the rules broken at that moment beside
   it (:func:`pmv_neutral`), and the time the whole-body equivalent temperature enters its
   neutral zone (:func:`teq_neutral_s`), which is valid in a transient cabin where PMV is not.
@@ -50,6 +51,14 @@ def draught_lines(rec: Recording) -> list:
     if g is None:
         return []
     return [f"{probe}: {line}" for probe in g.names for line in R.draught_lines(g.time, g[probe])]
+
+
+def applicable_share(rec: Recording) -> float | None:
+    """Share (0..1) of the Comfort rows where PMV applies (``PMV applicable`` = 1); None without them."""
+    c = rec.group(layout.COMFORT)
+    if c is None or "PMV applicable" not in c or not c.time.size:
+        return None
+    return float(np.mean(c["PMV applicable"] == 1))
 
 
 def rules_at(rec: Recording, t_s: float) -> list:

@@ -121,8 +121,7 @@ def summarize(rec: Recording) -> Summary:
         s.neutral_s = s.neutral.t_s
         s.not_applicable = A.not_applicable_lines(rec)
         s.substitutions = A.substitution_lines(rec)
-        if "PMV applicable" in comfort and comfort.time.size:
-            s.applicable_share = float(np.mean(comfort["PMV applicable"] == 1))
+        s.applicable_share = A.applicable_share(rec)
         if "Category PMV" in comfort and comfort.time.size:
             cat = np.where(np.isfinite(comfort["Category PMV"]), comfort["Category PMV"], -1)
             s.categories = [(CATEGORY_LABELS[c], float(np.mean(cat == c))) for c in (0, 1, 2, 3, -1)

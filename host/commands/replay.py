@@ -48,47 +48,27 @@ def _grid(text: str | None) -> float | None:
 
 def replay_source(directory: Path, out: Path, settings, options, *, force: bool, display=None,
                   read_markers: bool = False):
-    """Replay ``directory`` (``tools.cfd_shim.SourceOptions`` ``options``) into ``out`` with the
-    recorder's ``settings``; returns the recorder's Result. With ``read_markers`` markers are
-    read from the terminal (the m key) or stdin while it runs (host.recording.marker_input)."""
+    """Replay ``directory`` into ``out`` (``host.recording.replay.replay_to``) after checking the
+    output, with SIGTERM ending it like Ctrl-C; returns the recorder's Result. With
+    ``read_markers`` markers are read from the terminal (the m key) or stdin while it runs
+    (host.recording.marker_input)."""
     import contextlib
     import signal
     import sys
 
-    from host.errors import BadInput
-    from host.link.inprocess import InProcessPort
-    from host.link.session import Session
     from host.recording.marker_input import KeyMarkers, marker_reader
-    from host.recording.recorder import Recorder
-    from tools.cfd_shim import Shim, open_source
-    from tools.file_errors import FileLineError
+    from host.recording.replay import replay_to
+
+    @contextlib.contextmanager
+    def markers(recorder):
+        with marker_reader(recorder.add_marker, sys.stdout.isatty()) as keys:
+            if display is not None and isinstance(keys, KeyMarkers):
+                display.keys = keys
+            yield
 
     O.check_output(out, force)
     signal.signal(signal.SIGTERM, sigterm_as_interrupt)
-    partial = out.with_name(out.name + ".partial")
-    try:
-        source = open_source(directory, options)
-        shim = Shim(source)
-    except FileLineError as exc:
-        raise BadInput(str(exc)) from None
-    settings.properties = {**source.properties, **settings.properties}
-    port = InProcessPort(shim, f"cfd://{directory}")
-    recorder = Recorder(Session(port), partial, settings, display=display)
-    try:
-        reader = marker_reader(recorder.add_marker, sys.stdout.isatty()) if read_markers else contextlib.nullcontext()
-        with reader as keys:
-            if display is not None and isinstance(keys, KeyMarkers):
-                display.keys = keys
-            result = recorder.run()
-    except FileLineError as exc:
-        partial.unlink(missing_ok=True)
-        raise BadInput(f"{exc} (nothing written)") from None
-    except BaseException:
-        partial.unlink(missing_ok=True)
-        raise
-    partial.replace(out)
-    result.path = out
-    return result
+    return replay_to(directory, out, settings, options, display=display, around=markers if read_markers else None)
 
 
 def replay(

@@ -53,11 +53,17 @@ def read_meta_file(path: Path) -> dict:
         raise BadInput(f"--meta-file {path}: {exc.strerror or exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise BadInput(f"--meta-file {path}: not TOML ({exc})") from None
+    return checked(data, f"--meta-file {path}")
+
+
+def checked(table: dict, where: str) -> dict:
+    """The KEY = VALUE pairs of a TOML table as root properties; BadInput (``where: ...``) for a
+    bad key (one of the recorder's own, or not a name) or a value that is not text, a number or a
+    boolean."""
     meta = {}
-    for key, value in data.items():
-        where = f"--meta-file {path}: key {key!r}"
-        _check_key(key, f"--meta-file {path}")
-        meta[key] = _value(value, where)
+    for key, value in table.items():
+        _check_key(key, where)
+        meta[key] = _value(value, f"{where}: key {key!r}")
     return meta
 
 
