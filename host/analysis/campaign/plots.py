@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from host.analysis.campaign import summary as S
+from host.analysis.timebase import quiet_warnings
 from host.analysis.plots import PMV_BANDS, _band_patches, _figure, _grid, _no_data, _pmv_bands, _save
 
 MAX_BARS = 40
@@ -103,8 +104,9 @@ def sensitivity(path, swept, rows, column):
         cases = list(dict.fromkeys(r[S.CASE] for r in rows))
         if len(cases) <= MAX_CASE_LINES:
             for case in cases:  # each case's own course, averaged over the other parameters
-                ys = [np.nanmean([r[column] if _finite(r.get(column)) else np.nan for r in rows
-                                  if r[S.CASE] == case and r[col] == v] or [np.nan]) for v in values]
+                with quiet_warnings():
+                    ys = [np.nanmean([r[column] if _finite(r.get(column)) else np.nan for r in rows
+                                      if r[S.CASE] == case and r[col] == v] or [np.nan]) for v in values]
                 ax.plot(x, ys, color="0.6", lw=0.8, alpha=0.7)
             ax.plot([], [], color="0.6", lw=0.8, label="each case")
         ax.errorbar(x, mean, yerr=[mean - lo, hi - mean], fmt="o-", color="tab:blue", capsize=4,

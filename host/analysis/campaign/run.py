@@ -43,7 +43,7 @@ def evaluations(campaign: Campaign) -> dict:
         try:
             out[w] = EvaluationOptions.from_cli(weights=w, draws=campaign.draws)
         except BadInput as exc:
-            raise CampaignError(f"{campaign.path}: sweep.weights: {exc}") from None
+            raise CampaignError(f"{campaign.path}: sweep.weights: {str(exc).removeprefix('--weights ')}") from None
     return out
 
 

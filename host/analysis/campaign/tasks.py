@@ -80,8 +80,12 @@ def one_line(exc: BaseException) -> str:
 
 def _tdms_target(case: Case, name: str, location: str) -> Target:
     """A recording file with its source and test metadata from its root properties."""
-    from nptdms import TdmsFile
+    import logging
 
+    from nptdms import TdmsFile
+    from nptdms.log import log_manager
+
+    log_manager.set_level(logging.ERROR)  # what is wrong with a file is the task's row, not a log line
     try:
         with fetch.open_file(location) as f:
             props = TdmsFile.read_metadata(f).properties
