@@ -52,6 +52,7 @@ files = "missing-*.tdms"
 [[cfd]]
 name = "export"
 path = "{EXAMPLE_CFD}"
+duration_s = 240
 meta = {{ variant = "as shipped" }}
 
 [[pair]]
@@ -117,19 +118,19 @@ def test_values_are_those_of_tcm_evaluate(files, campaign, tmp_path):
 
 
 def test_en_of_the_pair_is_that_of_tcm_compare(files, campaign, tmp_path):
-    # Pairing by test_id: the simulation's row holds En against the measurement; reference:
-    # compare.csv of `tcm compare` on the two files evaluated with the same inputs.
+    # Pairing by test_id: the simulation's row holds En against the measurement; reference: the
+    # agreements of `tcm compare` (compare_recordings, what its compare.csv lists) on the two files
+    # evaluated by `tcm evaluate` with the same inputs.
+    from host.analysis.compare import compare_recordings
+
     _, meas, sim, _ = files
     _, rows, _ = campaign
     evaluated = []
     for name, path in (("m", meas), ("s", sim)):
         out = tmp_path / f"{name}.tdms"
         assert tcm_here("evaluate", path, "--out", out, "--clo", "1.0", "--draws", DRAWS)[0] == 0
-        evaluated.append(out)
-    code, _, err = tcm_here("compare", *evaluated, "--out", tmp_path / "cmp")
-    assert code == 0, err
-    with open(tmp_path / "cmp" / "compare.csv") as f:
-        en = {(r["group"], r["channel"]): float(r["en"]) for r in csv.DictReader(f) if r["section"] == "agreement"}
+        evaluated.append(read_recording(out))
+    en = {(a.label, a.channel): a.en for a in compare_recordings(*evaluated).agreements}
     row = _row(rows, "sim", 1.0)
     assert row["compared with"] == "meas_*1*|x"
     assert row["En PMV"] == en[("comfort", "PMV")]

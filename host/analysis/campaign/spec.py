@@ -38,6 +38,7 @@ class Case:
     location: str  # absolute path, glob or fsspec URL
     meta: dict = field(default_factory=dict)
     source_options: dict = field(default_factory=dict)  # tools.cfd_shim.SourceOptions fields
+    duration_s: float | None = None  # a simulation: replay this much simulation time only
 
 
 @dataclass(frozen=True)
@@ -136,9 +137,9 @@ class _Reader:
 
 _CASE_KEYS = {
     "recording": ("name", "files", "meta"),
-    "cfd": ("name", "path", "meta", "grid", "nan"),
-    "openfoam": ("name", "path", "meta", "grid", "probe_map", "rh_pct", "vapour_pressure_pa", "humidity_field",
-                 "phases"),
+    "cfd": ("name", "path", "meta", "grid", "nan", "duration_s"),
+    "openfoam": ("name", "path", "meta", "grid", "duration_s", "probe_map", "rh_pct", "vapour_pressure_pa",
+                 "humidity_field", "phases"),
 }
 
 
@@ -161,6 +162,7 @@ def _case(r: _Reader, kind: str, k: int, data: dict) -> Case:
     except BadInput as exc:
         raise CampaignError(str(exc)) from None
     options: dict = {}
+    duration = r.number(data["duration_s"], f"{where}.duration_s", 0.0) if "duration_s" in data else None
     if "grid" in data:
         from tools.cfd_timeline import parse_grid
 
@@ -188,7 +190,7 @@ def _case(r: _Reader, kind: str, k: int, data: dict) -> Case:
         for key, option in (("probe_map", "probe_map"), ("phases", "phases_file")):
             if key in data:
                 options[option] = r.path_of(r.text(data, key, where), f"{where}.{key}")
-    return Case(name, kind, location, dict(meta), options)
+    return Case(name, kind, location, dict(meta), options, duration)
 
 
 def _pair(r: _Reader, k: int, data: dict, names: set) -> Pair:

@@ -40,6 +40,7 @@ class Target:
     source: str = ""
     meta: dict = field(default_factory=dict)
     source_options: dict = field(default_factory=dict)
+    duration_s: float | None = None
     error: str = ""
 
 
@@ -102,7 +103,7 @@ def expand_case(case: Case) -> list[Target]:
     that error."""
     if case.kind != "recording":
         return [Target(case.name, case.kind, case.location, layout.SOURCE_SIMULATION,
-                       {k: str(v) for k, v in case.meta.items()}, case.source_options)]
+                       {k: str(v) for k, v in case.meta.items()}, case.source_options, case.duration_s)]
     try:
         files = fetch.expand(case.location)
     except Exception as exc:
@@ -142,7 +143,8 @@ def _evaluate(target: Target, params: Parameters, evaluation, path: Path, out: P
                              calibrations=read_calibration_file(calibration))
     options = SourceOptions(**target.source_options, pressure_pa=params.pressure_pa)
     settings = Settings(clo=params.clo, met=params.met, pressure_pa=params.pressure_pa,
-                        tu_window_s=params.tu_window_s, meta=dict(target.meta), evaluation=evaluation)
+                        tu_window_s=params.tu_window_s, duration_s=target.duration_s, meta=dict(target.meta),
+                        evaluation=evaluation)
     replay_to(path, out, settings, options)
 
 
