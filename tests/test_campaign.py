@@ -201,3 +201,12 @@ def test_bad_scheduler_and_existing_outputs(files, tmp_path):
     code, _, err = tcm_here("campaign", "run", path, "--out", tmp_path, "--scheduler", "serial")
     assert code == 2 and "summary.csv already exists" in err
     assert (tmp_path / "summary.csv").read_text() == "keep me"
+
+
+def test_docs_list_every_column():
+    from host.analysis.campaign import summary as S
+    from tests.host_helpers import ROOT
+
+    text = (ROOT / "docs" / "campaigns.md").read_text()
+    for column in (*S.ID_COLUMNS, *S.METRIC_COLUMNS, *S.EN_COLUMNS, S.ERROR):
+        assert f"`{column.replace('|', chr(92) + '|')}`" in text, column

@@ -44,6 +44,13 @@ def _stop(processes, address) -> None:
             p.wait(timeout=20)
 
 
+def _address(scheduler_file: Path) -> str | None:
+    try:
+        return json.loads(scheduler_file.read_text())["address"]
+    except (OSError, ValueError, KeyError):
+        return None  # not written yet, or half-written
+
+
 @pytest.fixture(scope="module")
 def cluster(tmp_path_factory):
     """(address, scheduler file) of a scheduler with two single-thread workers."""
@@ -56,11 +63,10 @@ def cluster(tmp_path_factory):
     address = None
     try:
         deadline = time.monotonic() + START_S
-        while not scheduler_file.is_file() or not scheduler_file.read_text().strip().endswith("}"):
+        while (address := _address(scheduler_file)) is None:  # the scheduler's own file names its port
             assert processes[0].poll() is None, "dask scheduler ended"
             assert time.monotonic() < deadline, "no scheduler file"
             time.sleep(0.1)
-        address = json.loads(scheduler_file.read_text())["address"]
         for k in range(2):
             processes.append(subprocess.Popen(
                 [str(DASK), "worker", address, "--nthreads", "1", "--no-nanny", "--no-dashboard", "--name", f"w{k}",

@@ -3,7 +3,7 @@
 One test (the suite's longest: about a minute, scheduled first so that it runs beside the others):
 build the wheel, install it with its dependencies into a new venv (pip takes them from the
 registries or its cache), then from an empty temporary folder run `tcm demo --out ...`,
-`tcm replay` of the packaged example and `tcm firmware build`, and look at what they wrote.
+`tcm replay` of the packaged example, the packaged example campaign and `tcm firmware build`, and look at what they wrote.
 """
 import os
 import subprocess
@@ -53,6 +53,10 @@ def test_the_wheel_installs_the_whole_tool(tmp_path):
     _run([tcm, "replay", example, "--out", "sim.tdms", "--duration", "60"], cwd=user, env=env)
     replayed = TdmsFile.read(user / "sim.tdms")
     assert replayed.properties["source"] == "simulation" and replayed["Velocity"]["Time"][-1] == pytest.approx(60.0)
+
+    campaign = example.parent / "campaign-thermocab" / "campaign.toml"  # paths relative to the package data
+    _run([tcm, "campaign", "run", campaign, "--out", "campaign", "--scheduler", "serial"], cwd=user, env=env)
+    assert "| 1 | " in (user / "campaign" / "summary.md").read_text()
 
     _run([tcm, "demo", "--out", "demo"], cwd=user, env=env, timeout=600)
     demo = user / "demo"
