@@ -10,9 +10,10 @@ key, so pair tasks run too). The sweep is clo x met x weights = 5 x 5 x 2 = 50 p
 sets: 2 cases give 100 rows, 4 cases 200.
 
 Prints, for each scheduler: the wall time of the campaign (the cluster's start-up apart),
-cases/s (rows per second) and the speed-up against serial; and the peak resident memory of each
-worker process (sampled every 20 ms) for 100 and for 200 rows, which is flat when a worker holds
-what its tasks need and not the campaign. The rows of every scheduler are compared value for value.
+cases/s (rows per second), the CPU time per row of this process and the workers together (what a
+machine shared with other work does not inflate), and the speed-up against serial; and the peak
+resident memory of each worker process (sampled every 20 ms; serial: this process) for 100 and
+for 200 rows, which is flat when a worker holds what its tasks need and not the campaign. The rows of every scheduler are compared value for value.
 """
 from __future__ import annotations
 
@@ -65,7 +66,7 @@ def campaign_file(folder: Path, recordings: list[Path], draws: int, name: str) -
 
 
 class PeakMemory:
-    """Peak RSS of processes, sampled in a thread."""
+    """Peak RSS of processes, sampled in a thread, and the CPU time they use meanwhile."""
 
     def __init__(self, pids):
         import psutil
@@ -84,11 +85,16 @@ class PeakMemory:
                     pass
             self._stop.wait(0.02)
 
+    def _cpu(self) -> float:
+        return sum(sum(p.cpu_times()[:2]) for p in self.procs.values())
+
     def __enter__(self):
+        self._cpu0 = self._cpu()
         self._thread.start()
         return self
 
     def __exit__(self, *exc):
+        self.cpu_s = self._cpu() - self._cpu0
         self._stop.set()
         self._thread.join()
 
@@ -98,13 +104,14 @@ def run(path: Path, scheduler: str, workers: int | None):
     started = time.perf_counter()
     with Runner(scheduler, workers) as runner:
         ready = time.perf_counter()
-        pids = runner.client.run(os.getpid).values() if runner.client else [os.getpid()]
-        with PeakMemory(list(pids)) as memory:
+        pids = list(runner.client.run(os.getpid).values()) if runner.client else []
+        with PeakMemory([os.getpid(), *pids]) as memory:
             t0 = time.perf_counter()
             result = run_campaign(campaign, runner)
             seconds = time.perf_counter() - t0
-    return {"rows": result.rows, "seconds": seconds, "startup_s": ready - started,
-            "peak_mib": sorted(v / 2 ** 20 for v in memory.peak.values()), "failed": result.failed}
+    workers = [memory.peak[p] for p in pids] or [memory.peak[os.getpid()]]
+    return {"rows": result.rows, "seconds": seconds, "startup_s": ready - started, "cpu_s": memory.cpu_s,
+            "peak_mib": sorted(v / 2 ** 20 for v in workers), "failed": result.failed}
 
 
 def same_rows(a, b) -> bool:
@@ -134,7 +141,8 @@ def main() -> int:
                                                 ("local 2 workers", large, "local", 2)):
             results[label] = r = run(path, scheduler, workers)
             print(f"{label:28s} {len(r['rows']):4d} rows  {r['seconds']:7.1f} s  {len(r['rows']) / r['seconds']:6.2f} "
-                  f"cases/s  start-up {r['startup_s']:4.1f} s  peak RSS per process "
+                  f"cases/s  CPU {1000 * r['cpu_s'] / len(r['rows']):4.0f} ms/row  start-up {r['startup_s']:4.1f} s  "
+                  f"peak RSS per worker "
                   f"{', '.join(f'{m:.0f}' for m in r['peak_mib'])} MiB  failed {r['failed']}")
         base = results["serial"]
         print()

@@ -289,6 +289,13 @@ def zone_limits(season, met, wme=0.0):
     """
     if season not in SEASON_CLO:
         raise ValueError(f"season {season!r}: expected one of {', '.join(SEASON_CLO)}")
+    return np.array(_zone_limits(season, float(met), float(wme)))
+
+
+@functools.lru_cache(maxsize=64)
+def _zone_limits(season, met, wme):
+    """:func:`zone_limits` as a tuple, computed once per (season, met, wme): a campaign evaluates
+    many files with the same few (60 PMV bisection steps each time otherwise)."""
     clo = SEASON_CLO[season]
     vr = relative_air_velocity(CALIBRATION_V_M_S, met)
     target = np.array(ZONE_PMV_EDGES)
@@ -299,7 +306,7 @@ def zone_limits(season, met, wme=0.0):
         below = pmv < target
         lo = np.where(below, mid, lo)
         hi = np.where(below, hi, mid)
-    return 0.5 * (lo + hi)
+    return tuple(float(x) for x in 0.5 * (lo + hi))
 
 
 def classify_zones(teq, limits):

@@ -181,6 +181,8 @@ def test_outputs(campaign):
     ("[[recording]]\nname = 'a'\nfiles = 'x.tdms'\nmeta = { source = 'x' }\n", "recording[0].meta: 'source' is a root"),
     ("[[recording]]\nname = 'a'\nfiles = 'x.tdms'\n[sweep]\nweights = ['heavy']\n", "heavy': expected area, sensitivity or a CSV file"),
     ("[[recording]\nname = 'a'\n", "not valid TOML"),
+    ("[[recording]]\nname = 'a'\nfiles = 'x.tdms'\n[campaign]\nrank_by = 'PMV [s]'\n",
+     "campaign.rank_by: 'PMV [s]' is not a number column"),
 ])
 def test_malformed_campaign_file_is_one_line_exit_2(tmp_path, text, message):
     path = tmp_path / "bad.toml"

@@ -28,7 +28,7 @@ MD_COLUMNS = (S.CASE, S.PARAMETERS, S.NEUTRAL_PMV, S.NEUTRAL_TEQ, "PMV mean", "|
 
 
 class CampaignOutputError(BadInput, ValueError):
-    """Existing output files without --force, an unknown rank column: exit code 2."""
+    """Existing output files without --force: exit code 2."""
 
 
 def output_names() -> list:
@@ -79,14 +79,6 @@ def csv_text(rows: list) -> str:
         w.writerow(v if isinstance(v, str) else ("" if math.isnan(v) else repr(v))
                    for v in (data[c][k] for c in data))
     return buf.getvalue()
-
-
-def check_rank(column: str, rows: list) -> None:
-    """CampaignOutputError unless ``column`` is a number column of the rows."""
-    known = [c for c in columns(rows) if not _is_text(c)]
-    if column not in known:
-        raise CampaignOutputError(f"campaign.rank_by {column!r}: not a number column of the summary "
-                                  f"(e.g. {', '.join(S.METRIC_COLUMNS[:4])})")
 
 
 def ranked(rows: list, column: str, descending: bool) -> list:
@@ -140,7 +132,6 @@ def write_outputs(result, out_dir, force: bool = False) -> list:
     from host.analysis.campaign import plots
 
     rows = result.rows
-    check_rank(result.campaign.rank_by, rows)
     kept = [(tdms_name(r), b) for r, b in zip(rows, result.tdms) if b is not None]
     outs = OutputSet(out_dir, output_names(), force=force, error=CampaignOutputError)
     tdms = OutputSet(outs.dir / TDMS_FOLDER, [n for n, _ in kept], force=force, error=CampaignOutputError)

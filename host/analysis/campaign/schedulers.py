@@ -17,7 +17,8 @@ from dataclasses import dataclass
 from host.errors import BadInput, RunFailed
 
 SERIAL, LOCAL = "serial", "local"
-CLUSTER_START_S = 60.0  # the longest wait for a LocalCluster's workers or a cluster's scheduler
+CLUSTER_START_S = 60.0  # the longest wait for a LocalCluster's workers, or for N workers of a cluster
+CONNECT_S = 20.0  # the longest wait for an existing cluster's scheduler to answer
 
 
 @dataclass(frozen=True)
@@ -64,7 +65,7 @@ class Runner:
                                              dashboard_address=None, silence_logs=logging.ERROR)
                 self.client = Client(self._cluster, timeout=CLUSTER_START_S)
             else:
-                self.client = Client(self.scheduler, timeout=CLUSTER_START_S)
+                self.client = Client(self.scheduler, timeout=CONNECT_S)
                 if self.workers:
                     self.client.wait_for_workers(self.workers, timeout=CLUSTER_START_S)
         except (OSError, TimeoutError) as exc:

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from host import ranges as R
+from host.analysis.campaign.summary import METRIC_COLUMNS, is_number_column
 from host.errors import BadInput
 from host.recording.metadata import checked
 
@@ -279,7 +280,10 @@ def read_campaign(path: Path) -> Campaign:
     for key in ("rank_descending", "keep_tdms"):
         if key in head and not isinstance(head[key], bool):
             r.fail(f"campaign.{key}", "expected true or false")
-    return replace(campaign, window_s=(t0, t1), draws=draws,
+    rank_by = r.text(head, "rank_by", "campaign", default=campaign.rank_by)
+    if not is_number_column(rank_by):
+        r.fail("campaign.rank_by", f"{rank_by!r} is not a number column of the summary (e.g. "
+                                   f"{', '.join(repr(c) for c in METRIC_COLUMNS[1:3])}; docs/campaigns.md)")
+    return replace(campaign, window_s=(t0, t1), draws=draws, rank_by=rank_by,
                    neutral_pmv=r.number(head.get("neutral_pmv", 0.0), "campaign.neutral_pmv", -3.0, 3.0),
-                   rank_by=r.text(head, "rank_by", "campaign", default=campaign.rank_by),
                    rank_descending=head.get("rank_descending", False), keep_tdms=head.get("keep_tdms", False))

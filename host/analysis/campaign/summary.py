@@ -35,8 +35,9 @@ CLO, MET = column_name("clo", "clo"), column_name("met", "met")
 PRESSURE = column_name("ambient pressure", "Pa")
 WEIGHTS, TU_WINDOW = "whole-body weights", column_name("Tu window", "s")
 ERROR = "error"
+COMPARED_WITH = "compared with"
 ID_COLUMNS = (CASE, KIND, SOURCE, LOCATION, PARAMETERS, CLO, MET, PRESSURE, WEIGHTS, TU_WINDOW)
-TEXT_COLUMNS = (CASE, KIND, SOURCE, LOCATION, PARAMETERS, WEIGHTS, ERROR, "compared with")
+TEXT_COLUMNS = (CASE, KIND, SOURCE, LOCATION, PARAMETERS, WEIGHTS, ERROR, COMPARED_WITH)
 
 DURATION = column_name("duration", "s")
 NEUTRAL_PMV = column_name("time to neutral PMV", "s")
@@ -50,7 +51,6 @@ METRIC_COLUMNS = (DURATION, NEUTRAL_PMV, NEUTRAL_TEQ, APPLICABLE, WINDOW_ROWS,
                   *(column_name(f"{stem} {stat}", unit) for _, stem, unit in WINDOW_CHANNELS
                     for stat in ("mean", "max")))
 
-COMPARED_WITH = "compared with"
 #: (agreement label, channel, column) of the En columns
 EN_CHANNELS = (("comfort", "PMV", "En PMV"), ("comfort", "PPD", "En PPD"),
                ("equivalent temperature", layout.WHOLE_BODY, "En whole-body equivalent temperature"),
@@ -62,6 +62,14 @@ EN_COLUMNS = (COMPARED_WITH, *(c for *_, c in EN_CHANNELS), EN_MAX, EN_WITHIN, E
 def dr_columns(probe: str) -> tuple[str, str]:
     """The window mean and max DR columns of an anemometer probe."""
     return column_name(f"DR mean {probe}", "%"), column_name(f"DR max {probe}", "%")
+
+
+def is_number_column(column: str) -> bool:
+    """Whether ``column`` is a number column of the summary (a per-probe DR column for any probe)."""
+    fixed = (*ID_COLUMNS, *METRIC_COLUMNS, *EN_COLUMNS)
+    if column in fixed:
+        return column not in TEXT_COLUMNS
+    return column.startswith(("DR mean ", "DR max ")) and column.endswith(" [%]")
 
 
 def _num(x) -> float:
