@@ -210,5 +210,18 @@ def test_docs_list_every_column():
     from tests.host_helpers import ROOT
 
     text = (ROOT / "docs" / "campaigns.md").read_text()
-    for column in (*S.ID_COLUMNS, *S.METRIC_COLUMNS, *S.EN_COLUMNS, S.ERROR):
+    for column in (*S.ID_COLUMNS, *S.METRIC_COLUMNS, *S.EN_COLUMNS, S.ERROR, S.WARNING):
         assert f"`{column.replace('|', chr(92) + '|')}`" in text, column
+
+
+def test_a_cut_off_recording_is_read_up_to_its_last_row_with_a_warning(files, tmp_path):
+    _, meas, _, _ = files
+    data = meas.read_bytes()
+    cut = tmp_path / "cut.tdms"
+    cut.write_bytes(data[: len(data) * 2 // 3])  # a crash in the middle of a segment
+    path = tmp_path / "c.toml"
+    path.write_text(f"[campaign]\ndraws = 0\n[[recording]]\nname = 'cut'\nfiles = '{cut}'\n")
+    code, _, err = tcm_here("campaign", "run", path, "--out", tmp_path / "out", "--scheduler", "serial")
+    assert code == 0, err
+    (row,) = read_summary(tmp_path / "out")
+    assert row["error"] == "" and "is cut off" in row["warning"] and 0 < row["duration [s]"] < 240

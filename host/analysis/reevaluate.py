@@ -66,10 +66,11 @@ def _described(recording, calibrations: dict) -> dict:
 
 
 def reevaluate(source: Path, out: Path, *, clo: float, met: float, wme: float, pressure_pa: float | None,
-               tu_window_s: float, evaluation: EvaluationOptions | None = None) -> dict:
-    """Write ``out``: ``source``'s sensor groups and new comfort groups; return the root properties."""
+               tu_window_s: float, evaluation: EvaluationOptions | None = None, warn=None) -> dict:
+    """Write ``out``: ``source``'s sensor groups and new comfort groups; return the root properties.
+    ``warn`` gets the reader's line about a cut-off source (default: on stderr)."""
     evaluation = evaluation or EvaluationOptions()
-    recording = read_recording(source)
+    recording = read_recording(source) if warn is None else read_recording(source, warn=warn)
     recording.require(*layout.SENSOR_GROUPS)
     _common_rows(recording)
     vel, air, status = recording[layout.VELOCITY], recording[layout.AIR_TEMPERATURE], recording[layout.VELOCITY_STATUS]

@@ -2,7 +2,7 @@
 
 One row per case x parameter set, columns in a fixed order (:func:`columns`): identification
 and parameters, test metadata (``meta KEY``), the metrics, DR per probe, the En columns of a
-compared pair, ``error``. Numbers are float64 (NaN where there is no value: an empty cell in the
+compared pair, ``error``, ``warning``. Numbers are float64 (NaN where there is no value: an empty cell in the
 CSV), text columns strings. The CSV holds numbers with 17 significant digits (a float64 round
 trip), as ``tcm export``. ``summary.md`` ranks the rows by the campaign's ``rank_by`` column
 (rows without a value, failed ones included, last); every name in it is Markdown-literal.
@@ -40,7 +40,7 @@ def columns(rows: list) -> list:
     seen = list(dict.fromkeys(k for r in rows for k in r))
     meta = [c for c in seen if c.startswith("meta ")]
     dr = [c for c in seen if c.startswith("DR ")]
-    fixed = [*S.ID_COLUMNS, *meta, *S.METRIC_COLUMNS, *dr, *S.EN_COLUMNS, S.ERROR]
+    fixed = [*S.ID_COLUMNS, *meta, *S.METRIC_COLUMNS, *dr, *S.EN_COLUMNS, S.ERROR, S.WARNING]
     return fixed + [c for c in seen if c not in fixed]
 
 

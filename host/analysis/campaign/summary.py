@@ -35,9 +35,10 @@ CLO, MET = column_name("clo", "clo"), column_name("met", "met")
 PRESSURE = column_name("ambient pressure", "Pa")
 WEIGHTS, TU_WINDOW = "whole-body weights", column_name("Tu window", "s")
 ERROR = "error"
+WARNING = "warning"
 COMPARED_WITH = "compared with"
 ID_COLUMNS = (CASE, KIND, SOURCE, LOCATION, PARAMETERS, CLO, MET, PRESSURE, WEIGHTS, TU_WINDOW)
-TEXT_COLUMNS = (CASE, KIND, SOURCE, LOCATION, PARAMETERS, WEIGHTS, ERROR, COMPARED_WITH)
+TEXT_COLUMNS = (CASE, KIND, SOURCE, LOCATION, PARAMETERS, WEIGHTS, ERROR, WARNING, COMPARED_WITH)
 
 DURATION = column_name("duration", "s")
 NEUTRAL_PMV = column_name("time to neutral PMV", "s")

@@ -121,16 +121,17 @@ def base_row(target: Target, params: Parameters) -> dict:
             S.PARAMETERS: params.label, S.CLO: params.clo, S.MET: params.met,
             S.PRESSURE: float("nan") if params.pressure_pa is None else params.pressure_pa,
             S.WEIGHTS: params.weights, S.TU_WINDOW: params.tu_window_s,
-            **{f"meta {k}": v for k, v in target.meta.items()}, S.ERROR: target.error}
+            **{f"meta {k}": v for k, v in target.meta.items()}, S.ERROR: target.error, S.WARNING: ""}
 
 
-def _evaluate(target: Target, params: Parameters, evaluation, path: Path, out: Path) -> None:
-    """Write ``out``: the comfort evaluation of the target at ``path`` with ``params``."""
+def _evaluate(target: Target, params: Parameters, evaluation, path: Path, out: Path, warn) -> None:
+    """Write ``out``: the comfort evaluation of the target at ``path`` with ``params``; ``warn``
+    gets what the readers warn about (a cut-off recording)."""
     if target.kind == "recording":
         from host.analysis.reevaluate import reevaluate
 
         reevaluate(path, out, clo=params.clo, met=params.met, wme=0.0, pressure_pa=params.pressure_pa,
-                   tu_window_s=params.tu_window_s, evaluation=evaluation)
+                   tu_window_s=params.tu_window_s, evaluation=evaluation, warn=warn)
         return
     from host.recording.recorder import Settings
     from host.recording.replay import replay_to
@@ -160,9 +161,10 @@ def evaluate_case(target: Target, params: Parameters, config: EvaluationConfig, 
     try:
         with fetch.local(target.location) as path, tempfile.TemporaryDirectory(prefix="tcm-campaign-") as tmp:
             out = Path(tmp) / EVALUATED_NAME
-            _evaluate(target, params, config.evaluations[params.weights], path, out)
+            _evaluate(target, params, config.evaluations[params.weights], path, out, warnings.append)
             rec = read_recording(out, warn=warnings.append)
             tdms = out.read_bytes() if config.keep_tdms else None
+        row[S.WARNING] = "; ".join(warnings)
         row.update(S.metrics(rec, config.window_s, config.neutral_pmv))
         row[S.SOURCE] = rec.source
         row[S.PRESSURE] = float(rec.prop("ambient_pressure_pa", row[S.PRESSURE]))
