@@ -5,7 +5,7 @@ and parameters, test metadata (``meta KEY``), the metrics, DR per probe, the En 
 compared pair, ``error``, ``warning``. Numbers are float64 (NaN where there is no value: an empty cell in the
 CSV), text columns strings. The CSV holds numbers with 17 significant digits (a float64 round
 trip), as ``tcm export``. ``summary.md`` ranks the rows by the campaign's ``rank_by`` column
-(rows without a value, failed ones included, last); every name in it is Markdown-literal.
+(then the rows without a value, then the failed ones); every name in it is Markdown-literal.
 All files are written under temporary names and renamed at the end (``OutputSet``).
 """
 from __future__ import annotations
@@ -82,11 +82,13 @@ def csv_text(rows: list) -> str:
 
 
 def ranked(rows: list, column: str, descending: bool) -> list:
-    """Row indices best first: by ``column`` (NaN and failed rows last, in campaign order)."""
+    """Row indices best first: by ``column``, then the rows without its value, then the failed
+    rows (each in campaign order)."""
     def key(k):
         v = rows[k].get(column)
-        bad = v is None or math.isnan(v) or bool(rows[k].get(S.ERROR))
-        return (bad, 0.0 if bad else (-v if descending else v), k)
+        failed = bool(rows[k].get(S.ERROR))
+        missing = failed or v is None or math.isnan(v)
+        return (failed, missing, 0.0 if missing else (-v if descending else v), k)
     return sorted(range(len(rows)), key=key)
 
 
