@@ -85,8 +85,8 @@ class PeakMemory:
                     pass
             self._stop.wait(0.02)
 
-    def _cpu(self) -> float:
-        return sum(sum(p.cpu_times()[:2]) for p in self.procs.values())
+    def _cpu(self) -> dict:
+        return {pid: sum(p.cpu_times()[:2]) for pid, p in self.procs.items()}
 
     def __enter__(self):
         self._cpu0 = self._cpu()
@@ -94,7 +94,7 @@ class PeakMemory:
         return self
 
     def __exit__(self, *exc):
-        self.cpu_s = self._cpu() - self._cpu0
+        self.cpu_s = {pid: t - self._cpu0[pid] for pid, t in self._cpu().items()}
         self._stop.set()
         self._thread.join()
 
@@ -110,7 +110,9 @@ def run(path: Path, scheduler: str, workers: int | None):
             result = run_campaign(campaign, runner)
             seconds = time.perf_counter() - t0
     workers = [memory.peak[p] for p in pids] or [memory.peak[os.getpid()]]
-    return {"rows": result.rows, "seconds": seconds, "startup_s": ready - started, "cpu_s": memory.cpu_s,
+    own = memory.cpu_s[os.getpid()]
+    return {"rows": result.rows, "seconds": seconds, "startup_s": ready - started,
+            "cpu_s": sum(memory.cpu_s.values()), "client_cpu_s": own if pids else 0.0,
             "peak_mib": sorted(v / 2 ** 20 for v in workers), "failed": result.failed}
 
 
@@ -141,7 +143,8 @@ def main() -> int:
                                                 ("local 2 workers", large, "local", 2)):
             results[label] = r = run(path, scheduler, workers)
             print(f"{label:28s} {len(r['rows']):4d} rows  {r['seconds']:7.1f} s  {len(r['rows']) / r['seconds']:6.2f} "
-                  f"cases/s  CPU {1000 * r['cpu_s'] / len(r['rows']):4.0f} ms/row  start-up {r['startup_s']:4.1f} s  "
+                  f"cases/s  CPU {1000 * r['cpu_s'] / len(r['rows']):4.0f} ms/row (client and scheduler "
+                  f"{1000 * r['client_cpu_s'] / len(r['rows']):3.0f})  start-up {r['startup_s']:4.1f} s  "
                   f"peak RSS per worker "
                   f"{', '.join(f'{m:.0f}' for m in r['peak_mib'])} MiB  failed {r['failed']}")
         base = results["serial"]
