@@ -144,15 +144,17 @@ def write_outputs(result, out_dir, force: bool = False) -> list:
     if kept:
         tdms.check()
     order = ranked(rows, result.campaign.rank_by, result.campaign.rank_descending)
+    swept = result.campaign.swept()
+    n = len(result.parameters)
+    labels = [f"{r[S.CASE]}  {result.parameters[k % n].label_of(swept)}".rstrip() for k, r in enumerate(rows)]
     try:
         outs.temp(SUMMARY_PARQUET).write_bytes(parquet_bytes(rows))
         outs.temp_text(SUMMARY_CSV, csv_text(rows))
         outs.temp_text(SUMMARY_MD, markdown(result, order))
-        plots.pmv_all(outs.temp("pmv.png"), [r[S.CASE] + "  " + r[S.PARAMETERS] for r in rows], result.traces,
-                      result.campaign.neutral_pmv)
-        plots.ranking(outs.temp("ranking.png"), [f"{rows[k][S.CASE]}  {rows[k][S.PARAMETERS]}" for k in order],
+        plots.pmv_all(outs.temp("pmv.png"), labels, result.traces, result.campaign.neutral_pmv)
+        plots.ranking(outs.temp("ranking.png"), [labels[k] for k in order],
                       [rows[k].get(result.campaign.rank_by) for k in order], result.campaign.rank_by)
-        plots.sensitivity(outs.temp("sensitivity.png"), result.campaign.swept(), rows, result.campaign.rank_by)
+        plots.sensitivity(outs.temp("sensitivity.png"), swept, rows, result.campaign.rank_by)
         for name, data in kept:
             tdms.temp(name).write_bytes(data)
         return outs.commit() + tdms.commit()

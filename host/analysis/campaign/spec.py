@@ -63,8 +63,14 @@ class Parameters:
 
     @property
     def label(self) -> str:
-        p = "file" if self.pressure_pa is None else f"{self.pressure_pa:g}"
-        return f"clo={self.clo:g} met={self.met:g} p={p} weights={self.weights} tu={self.tu_window_s:g}"
+        return self.label_of(SWEEP_KEYS)
+
+    def label_of(self, keys) -> str:
+        """The values of the sweep keys ``keys`` in words (``clo=0.8 met=1.1``)."""
+        words = {"clo": f"clo={self.clo:g}", "met": f"met={self.met:g}",
+                 "pressure_pa": f"p={'file' if self.pressure_pa is None else f'{self.pressure_pa:g}'}",
+                 "weights": f"weights={Path(self.weights).name}", "tu_window_s": f"tu={self.tu_window_s:g}"}
+        return " ".join(words[k] for k in keys)
 
 
 @dataclass
