@@ -106,18 +106,22 @@ class Runner:
                     results[task.key] = result
                 done(task.key, result)
             return
+        import uuid
+
         from distributed import as_completed
 
+        run = uuid.uuid4().hex  # keys unique to this run: a shared cluster may run other campaigns
         futures: dict = {}
         for task in graph:
             args = [futures[a.key] if isinstance(a, Ref) else a for a in task.args]
-            futures[task.key] = self.client.submit(task.fn, *args, key=task.key, pure=False)
+            futures[task.key] = self.client.submit(task.fn, *args, key=f"{task.key}-{run}", pure=False)
         pending = as_completed(list(futures.values()))
         futures.clear()  # from here on only ``pending`` holds them, and drops each as it is yielded
         for future in pending:
+            key = future.key.removesuffix(f"-{run}")
             try:
                 result = future.result()
             except Exception as exc:
-                raise RunFailed(f"task {future.key} failed on the cluster: {exc}") from None
-            done(future.key, result)
+                raise RunFailed(f"task {key} failed on the cluster: {exc}") from None
+            done(key, result)
             future.release()
