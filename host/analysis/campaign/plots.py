@@ -53,6 +53,13 @@ def _finite(v) -> bool:
     return v is not None and isinstance(v, (int, float)) and math.isfinite(v)
 
 
+def _bar_label(value: float) -> str:
+    """A bar's value: whole numbers from 100 up (times in s: '2,912'), else three digits."""
+    if not math.isfinite(value):
+        return "-"
+    return f"{value:,.0f}" if abs(value) >= 100 else f"{value:.3g}"
+
+
 def ranking(path, labels, values, column):
     """Bars of ``values`` (best first, as ranked), labelled; '-' for a row without a value."""
     labels, values = list(labels)[:MAX_BARS], list(values)[:MAX_BARS]
@@ -66,8 +73,7 @@ def ranking(path, labels, values, column):
         y = np.arange(len(labels))
         ax.barh(y, np.nan_to_num(vals), color="tab:blue")
         for yi, v in zip(y, vals):
-            ax.text(0 if not math.isfinite(v) else v, yi, " -" if not math.isfinite(v) else f" {v:.3g}",
-                    va="center", fontsize=7)
+            ax.text(0 if not math.isfinite(v) else v, yi, f" {_bar_label(v)}", va="center", fontsize=7)
         ax.set_yticks(y, labels, fontsize=7)
         ax.set_ylim(len(labels) - 0.4, -0.6)
         lo, hi = min(0.0, np.nanmin(vals)), max(0.0, np.nanmax(vals))
