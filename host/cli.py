@@ -21,6 +21,7 @@ from host.commands import firmware as firmware_cmd
 from host.commands import inspect as inspect_cmd
 from host.commands import probes as probes_cmd
 from host.commands import record as record_cmd
+from host.commands import view as view_cmd
 from host.commands.options import app as make_app
 from host.errors import BadInput, RunFailed
 
@@ -35,6 +36,7 @@ def _options(debug: bool = typer.Option(False, "--debug", help="Show tracebacks 
 
 app.command("demo")(demo_cmd.demo)
 app.command("record")(record_cmd.record)
+app.command("view")(view_cmd.view)
 app.command("replay")(replay_cmd.replay)
 app.command("evaluate")(evaluate_cmd.evaluate)
 app.command("compare")(compare_cmd.compare)

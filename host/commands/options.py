@@ -89,3 +89,14 @@ def check_output(path: Path, force: bool) -> None:
         raise BadInput(f"cannot write {path}: folder {parent} does not exist")
     if not os.access(parent, os.W_OK):
         raise BadInput(f"cannot write {path}: folder {parent} is not writable")
+
+
+# The dashboard of record and view (docs/dashboard.md).
+DashboardHost = Annotated[str, typer.Option(
+    "--dashboard-host", metavar="ADDRESS",
+    help="Address the dashboard listens on; any other than 127.0.0.1 (e.g. 0.0.0.0 for the lab network) "
+         "requires the random token in the printed URL.")]
+DashboardPort = Annotated[int, typer.Option("--dashboard-port", min=0, max=65535, metavar="PORT",
+                                            help="Port of the dashboard (0: a free one).")]
+OpenBrowser = Annotated[bool, typer.Option("--open", help="Open the dashboard in the default web browser.")]
+DEFAULT_DASHBOARD_HOST = "127.0.0.1"

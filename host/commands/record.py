@@ -15,10 +15,11 @@ def sigterm_as_interrupt(*_args) -> None:
 
 
 def run_recording(port: str, out: Path, settings, *, raw: Path | None, live: bool,
-                  force: bool, default_speed: str = "max", display=None):
+                  force: bool, default_speed: str = "max", display=None, dashboard=None):
     """Validate outputs, open the port, record; the shared core of record and replay.
 
-    ``settings`` is a :class:`host.recording.recorder.Settings`; returns the recorder's Result.
+    ``settings`` is a :class:`host.recording.recorder.Settings`; ``dashboard`` a
+    :class:`host.dashboard.feed.DashboardFeed` or None. Returns the recorder's Result.
     """
     import signal
     from contextlib import ExitStack
@@ -40,7 +41,7 @@ def run_recording(port: str, out: Path, settings, *, raw: Path | None, live: boo
         raw_file = stack.enter_context(open(raw, "wb", buffering=0)) if raw is not None else None
         session = Session(device, raw=raw_file)
         view = display if display is not None else stack.enter_context(LiveDisplay(live))
-        recorder = Recorder(session, out, settings, display=view)
+        recorder = Recorder(session, out, settings, display=view, dashboard=dashboard)
         if display is None:
             reader = stack.enter_context(marker_reader(recorder.add_marker, view.shows_table))
             view.keys = reader if isinstance(reader, KeyMarkers) else None
@@ -88,6 +89,12 @@ def record(
                                              help="Also save every byte received as a raw capture.")] = None,
     no_live: Annotated[bool, typer.Option("--no-live", help="Plain periodic lines instead of the live table; each "
                                                             "line on stdin is a marker (in the live table: the m key).")] = False,
+    dashboard: Annotated[bool, typer.Option("--dashboard/--no-dashboard",
+                                            help="Serve the live dashboard web page while recording (its URL is "
+                                                 "printed; docs/dashboard.md).")] = False,
+    dashboard_host: O.DashboardHost = O.DEFAULT_DASHBOARD_HOST,
+    dashboard_port: O.DashboardPort = 0,
+    open_browser: O.OpenBrowser = False,
     force: O.Force = False,
 ) -> None:
     """Record sensor data and comfort values from a manikin into a TDMS file."""
@@ -95,7 +102,14 @@ def record(
                            duration=duration, meta=meta, meta_file=meta_file,
                            evaluation=evaluation_of(weights=weights, rh=rh, hold=hold, zones=zones, draws=draws,
                                                     calibration=calibration))
-    result = run_recording(port, out, settings, raw=raw, live=not no_live, force=force)
+    feed = None
+    if dashboard:
+        from host.dashboard.feed import DashboardFeed
+
+        O.check_output(out, force)  # before the URL is printed
+        feed = DashboardFeed(dashboard_host, dashboard_port, open_browser)
+        typer.echo(f"dashboard: {feed.url}")
+    result = run_recording(port, out, settings, raw=raw, live=not no_live, force=force, dashboard=feed)
     for text in result.device_log:
         typer.echo(f"device: {text}", err=True)
     typer.echo(f"{result.path}: {result.t_s:,.0f} s of device time, {result.frames:,} frames, "

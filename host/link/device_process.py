@@ -42,6 +42,11 @@ def _end_with_parent() -> None:
     _PRCTL(_PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
+def end_with_parent_hook():
+    """The ``preexec_fn`` that makes a child process end with this one (Linux), else None."""
+    return _end_with_parent if _PRCTL is not None else None
+
+
 class DeviceProcess:
     """Run ``argv`` (stdin and stdout given by the subclass), stderr to a temporary log."""
 
@@ -51,7 +56,7 @@ class DeviceProcess:
         try:
             self.process = subprocess.Popen(argv, stdin=stdin, stdout=stdout, stderr=self._log, env=env,
                                             close_fds=True, start_new_session=True,
-                                            preexec_fn=_end_with_parent if _PRCTL is not None else None)
+                                            preexec_fn=end_with_parent_hook())
         except (OSError, ValueError):
             self._log.close()
             raise

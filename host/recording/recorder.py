@@ -21,7 +21,7 @@ from host.recording.assembler import Assembler, Rows
 from host.recording.channel_map import ChannelMap
 from host.recording.comfort_groups import comfort_channels, write_block
 from host.recording.evaluation_options import EvaluationOptions
-from host.recording.markers import MarkerQueue
+from host.recording.markers import MarkerError, MarkerQueue
 from host.recording import sensor_uncertainty as SU
 from host.errors import BadInput, RunFailed, WriteFailed
 from host.link.framereader import SampleBatch
@@ -84,6 +84,7 @@ class LiveState:
     out_path: str = ""  # the TDMS file being written
     started_wall_s: float = 0.0  # host clock (time.time()) when the recording started
     markers: list = field(default_factory=list)  # (t_s, text) of every marker written, in order
+    logs: list = field(default_factory=list)  # the session's (level, text) log lines, shared with it
 
 
 @dataclass
@@ -111,13 +112,15 @@ def _table_change(old, new) -> str:
 
 
 class Recorder:
-    """Record from ``session`` into ``out``; ``display`` gets ``update(LiveState)`` calls."""
+    """Record from ``session`` into ``out``; ``display`` gets ``update(LiveState)`` calls, and so
+    does ``dashboard`` (a ``host.dashboard.feed.DashboardFeed``), which returns marker texts."""
 
-    def __init__(self, session: Session, out: Path, settings: Settings, display=None):
+    def __init__(self, session: Session, out: Path, settings: Settings, display=None, dashboard=None):
         self.session = session
         self.out = Path(out)
         self.settings = settings
         self.display = display
+        self.dashboard = dashboard
         self.live = LiveState(duration_s=settings.duration_s, out_path=str(self.out), started_wall_s=time.time())
         self._sink: TdmsSink | None = None
         self._evaluator = None
@@ -140,6 +143,7 @@ class Recorder:
         self.info = info
         self.map = ChannelMap.from_device(info, self.session.port.name)
         self.live.probe_names = self.map.probe_names
+        self.live.logs = self.session.logs
         self.live.tc_names = self.map.tc_names
         self._slot_names = self._names_by_slot(info)
         source = _source_of(info.board)
@@ -203,6 +207,8 @@ class Recorder:
             self._open()
         except WriteFailed as exc:
             raise RunFailed(exc.describe(0.0)) from exc
+        if self.dashboard is not None:
+            self.dashboard.start(self.out)
         end_reason = None
         failure = None
         try:
@@ -238,6 +244,8 @@ class Recorder:
                 self._finish(end_reason or "failed")
             except WriteFailed as exc:
                 failure = failure or exc
+            if self.dashboard is not None:
+                self.dashboard.close()
         if isinstance(failure, WriteFailed):  # one line: the file, and what the recording kept
             raise RunFailed(failure.describe(self._sink.kept_s)) from failure
         if failure is not None:
@@ -430,6 +438,12 @@ class Recorder:
         self.live.lost_frames, self.live.crc_errors = counts.lost_frames, counts.crc_errors
         if self.display is not None:
             self.display.update(self.live)
+        if self.dashboard is not None:
+            for text in self.dashboard.update(self.live):  # markers typed in the page
+                try:
+                    self.add_marker(text)
+                except MarkerError as exc:
+                    self.session.logs.append((C.LOG_WARNING, f"dashboard marker not added: {exc}"))
 
     def _finish(self, end_reason: str) -> None:
         markers = self._markers.close()
