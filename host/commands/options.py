@@ -93,7 +93,7 @@ def check_output(path: Path, force: bool) -> None:
 
 # The dashboard of record and view (docs/dashboard.md).
 DashboardHost = Annotated[str, typer.Option(
-    "--dashboard-host", metavar="ADDRESS",
+    "--dashboard-host", metavar="HOST",
     help="Address the dashboard listens on; any other than 127.0.0.1 (e.g. 0.0.0.0 for the lab network) "
          "requires the random token in the printed URL.")]
 DashboardPort = Annotated[int, typer.Option("--dashboard-port", min=0, max=65535, metavar="PORT",

@@ -89,7 +89,7 @@ def record(
                                              help="Also save every byte received as a raw capture.")] = None,
     no_live: Annotated[bool, typer.Option("--no-live", help="Plain periodic lines instead of the live table; each "
                                                             "line on stdin is a marker (in the live table: the m key).")] = False,
-    dashboard: Annotated[bool, typer.Option("--dashboard/--no-dashboard",
+    dashboard: Annotated[bool, typer.Option("--dashboard",
                                             help="Serve the live dashboard web page while recording (its URL is "
                                                  "printed; docs/dashboard.md).")] = False,
     dashboard_host: O.DashboardHost = O.DEFAULT_DASHBOARD_HOST,
