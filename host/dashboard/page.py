@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import html
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,7 +23,7 @@ from bokeh.core.properties import value
 from bokeh.layouts import column, row
 from bokeh.models import (BoxAnnotation, Button, ColorBar, ColumnDataSource, Div, HoverTool, LabelSet, Legend,
                           LegendItem, LinearColorMapper, PreText, Range1d, Select, Slider, Span, TextInput, Toggle)
-from bokeh.palettes import Category10_10, Category20_20, Turbo256
+from bokeh.palettes import Category20_20, Turbo256
 from bokeh.plotting import figure
 
 from comfort import flags as F
@@ -35,7 +36,8 @@ from host.tdms import layout
 from protocol import constants as C
 from protocol import manikin as M
 
-UPDATES_PER_S = 4.0
+UPDATES_PER_S = 2.0
+TREND_UPDATES_PER_S = 1.0  # while following: the trends redraw at most this often
 LOG_LINES_SHOWN = 30
 TREND_HEIGHT = 260
 MAX_POINTS = 1500  # per line: a long run is drawn with every 2nd, 4th, ... row of one per second
@@ -91,10 +93,9 @@ def _fmt(x, digits: int = 2) -> str:
     return "-" if x is None or not math.isfinite(x) else f"{x:.{digits}f}"
 
 
-def _palette(n: int) -> list:
-    if n <= 10:
-        return list(Category10_10[:max(n, 1)])
-    return [Category20_20[i % 20] for i in range(n)]
+#: Line colours by position in a plot's legend: Category10's ten, then their light variants, so
+#: a line keeps its colour when more lines join the plot and no two of 20 lines share one.
+LINE_COLOURS = list(Category20_20[::2]) + list(Category20_20[1::2])
 
 
 def na_intervals(t_s: np.ndarray, applicable: np.ndarray, masks: np.ndarray, step_s: float) -> dict:
@@ -127,6 +128,8 @@ class Page:
         self.drawn: dict = {}  # trend key -> set of groups with lines
         self.cursor_spans: list = []
         self.seen = None
+        self.trends_seen, self.trends_at = None, -math.inf
+        self.x_end = 1.0  # the time axis's end as last set here: another end means the user zoomed
         self.live_seen = -1
         self.na_rows = -1
         self.x_range = Range1d(0.0, 1.0)  # set here, not computed in the browser from every line
@@ -146,7 +149,7 @@ class Page:
                              width=520, name="cursor")
         self.follow = Toggle(label="follow the latest", active=True, width=140, name="follow")
         self.slider.on_change("value_throttled", self._cursor_moved)
-        self.follow.on_change("active", lambda attr, old, new: self.update())
+        self.follow.on_change("active", lambda attr, old, new: self.update(user=True))
         live = s.live_sock is not None
         self.marker_text = TextInput(placeholder="marker text" if live else
                                      "markers: only while recording (tcm record --dashboard)",
@@ -270,14 +273,12 @@ class Page:
                 if fig is None:
                     fig = self.figures[trend.key] = self._figure(trend)
                 legend = fig.legend[0]
-                count = len(legend.items) + len(names)
-                colours = _palette(count)
                 items = list(legend.items)
                 for k, name in enumerate(names):
                     column_name = f"c{group.channels.index(name)}"
                     label = labels[k] if labels else name
                     line = fig.line(x="t", y=column_name, source=source, line_width=1.6,
-                                    line_color=colours[(len(items) + k) % len(colours)],
+                                    line_color=LINE_COLOURS[(len(items) + k) % len(LINE_COLOURS)],
                                     line_dash="dashed" if name == "PMV model" else "solid")
                     items.append(LegendItem(label=value(label), renderers=[line]))
                 legend.items = items
@@ -305,9 +306,11 @@ class Page:
 
     def _cursor_moved(self, attr, old, new) -> None:
         end = self.shared.follower.end_time_s
+        if self.follow.active and new >= end:  # the page's own move while following
+            return
         if new < end - 1.5 * self.shared.follower.step_s:
             self.follow.active = False
-        self.update()
+        self.update(user=True)
 
     def _at(self, group_name: str, t_s: float):
         """The row of a group at or before ``t_s``: {channel: value}, or None."""
@@ -421,35 +424,52 @@ class Page:
         self.log.text = "\n".join(log[-LOG_LINES_SHOWN:]) or "(no device log lines)"
 
     # -- the periodic update -------------------------------------------------------------------
-    def update(self) -> None:
-        """Bring the page up to date: the file's parts when the file or the cursor moved, the
-        link panel and the map's status when the recorder sent a new state."""
+    def update(self, user: bool = False) -> None:
+        """Bring the page up to date: the readout, the map and the link panel whenever the file,
+        the cursor or the recorder's state moved (at most UPDATES_PER_S a second); the trends,
+        whose redraw is most of the browser's work, at most TREND_UPDATES_PER_S a second while
+        following the recording, and at once when the user moves the cursor (``user``) or the
+        recording has ended."""
         f = self.shared.follower
-        seen = (f.version, self.follow.active, None if self.follow.active else self.slider.value)
         if self.shared.live_version != self.live_seen:
             self.live_seen = self.shared.live_version
             self._update_link()
             self._update_map()
+        now = time.monotonic()
+        if f.version != self.trends_seen and (user or f.finished or now - self.trends_at >= 1.0 / TREND_UPDATES_PER_S):
+            self.trends_seen, self.trends_at = f.version, now
+            self._update_trends()
+        if len(self.markers.data["t"]) != len(f.markers_t):
+            self.markers.data = {"t": list(f.markers_t), "text": list(f.markers_text)}
+        seen = (f.version, self.follow.active, None if self.follow.active else self.slider.value)
         if seen == self.seen:
             return
         self.seen = seen
-        self._draw_trends()
-        self._stream()
-        if len(self.markers.data["t"]) != len(f.markers_t):
-            self.markers.data = {"t": list(f.markers_t), "text": list(f.markers_text)}
-        self._update_na()
         end = f.end_time_s
-        if self.x_range.end == self.slider.end:  # not zoomed: the axis grows with the recording
-            self.x_range.end = max(end, 1.0)
         self.slider.end = max(end, 1.0)
         if self.follow.active:
             self.slider.value = end
         t_s = self.cursor_s()
-        for span in self.cursor_spans:
-            span.location = t_s
+        if user or not self.follow.active:  # following: the spans move with the trends
+            self._move_cursor(t_s)
         self._update_readout(t_s)
         self._update_map()
         self._update_link()
+
+    def _update_trends(self) -> None:
+        """New rows to every trend, the not-applicable strips, the time axis and the cursor."""
+        self._draw_trends()
+        self._stream()
+        self._update_na()
+        end = self.shared.follower.end_time_s
+        if self.x_range.end == self.x_end:  # not zoomed: the axis grows with the recording
+            self.x_range.end = self.x_end = max(end, 1.0)
+        self._move_cursor(self.cursor_s())
+
+    def _move_cursor(self, t_s: float) -> None:
+        for span in self.cursor_spans:
+            if span.location != t_s:
+                span.location = t_s
 
     def _add_marker(self) -> None:
         try:
