@@ -2,8 +2,8 @@
 
 The sink (``host.tdms.sink``) writes each segment with its complete object list
 (``kTocNewObjList``), so every segment, and every run of whole segments, is a TDMS file by itself:
-the follower walks the segments' lead-ins from where it stopped (the same walk as
-``host.tdms.reader.cut_off_bytes``), hands the bytes of the complete ones to npTDMS and keeps
+the follower walks the segments' lead-ins from where it stopped (``host.tdms.reader.segment_ends``,
+the walk of ``cut_off_bytes``), hands the bytes of the complete ones to npTDMS and keeps
 what they hold. A segment still being written (its lead-in incomplete, or its end beyond the
 file) is read at the next look. Properties (root, group, channel) are merged as they come:
 units and locations come with a channel's first segment, ``end_reason`` and the link counts
@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from host.tdms import layout
-from host.tdms.reader import INCOMPLETE, LEAD_IN
+from host.tdms.reader import segment_ends
 
 DISPLAY_STEP_S = 1.0
 
@@ -106,11 +106,8 @@ class TdmsFollower:
             return self.offset
         position = self.offset
         with open(self.path, "rb") as f:
-            while position + LEAD_IN.size <= size:
-                f.seek(position)
-                tag, _, _, next_offset, _ = LEAD_IN.unpack(f.read(LEAD_IN.size))
-                end = position + LEAD_IN.size + next_offset
-                if tag != b"TDSm" or next_offset == INCOMPLETE or end > size:
+            for _, tag, end in segment_ends(f, self.offset, size):
+                if tag != b"TDSm" or end is None or end > size:
                     break
                 position = end
         return position

@@ -128,27 +128,37 @@ LEAD_IN = struct.Struct("<4sIIQQ")  # tag, ToC mask, version, next segment offse
 INCOMPLETE = 0xFFFFFFFFFFFFFFFF  # the next-segment offset LabVIEW leaves in a segment it did not finish
 
 
-def cut_off_bytes(path: Path) -> tuple[int, int] | None:
-    """(bytes missing, size of the last segment) when the file ends inside a segment, else None.
+def segment_ends(f, start: int, size: int):
+    """(position, tag, end) of each segment from ``start`` whose lead-in lies within ``size`` bytes
+    of the open file ``f`` (TDMS file format: 28 bytes, then the offset of the next segment);
+    ``end`` is where the next segment begins, None for a segment LabVIEW did not finish. The walk
+    stops after a segment that is unfinished, ends beyond ``size`` or does not start with TDSm."""
+    position = start
+    while position + LEAD_IN.size <= size:
+        f.seek(position)
+        tag, _, _, next_offset, _ = LEAD_IN.unpack(f.read(LEAD_IN.size))
+        end = None if next_offset == INCOMPLETE else position + LEAD_IN.size + next_offset
+        yield position, tag, end
+        if tag != b"TDSm" or end is None or end > size:
+            return
+        position = end
 
-    Walks the segments' lead-ins (TDMS file format: 28 bytes, then the offset of the next segment).
-    """
+
+def cut_off_bytes(path: Path) -> tuple[int, int] | None:
+    """(bytes missing, size of the last segment) when the file ends inside a segment, else None."""
     size = path.stat().st_size
+    position = 0
     with open(path, "rb") as f:
-        position = 0
-        while position < size:
-            f.seek(position)
-            head = f.read(LEAD_IN.size)
-            if len(head) < LEAD_IN.size:
-                return LEAD_IN.size - len(head), LEAD_IN.size
-            tag, _, _, next_offset, _ = LEAD_IN.unpack(head)
+        for position, tag, end in segment_ends(f, 0, size):
             if tag != b"TDSm":
                 return None  # not ours to judge: npTDMS says what it makes of it
-            end = position + LEAD_IN.size + next_offset
-            if next_offset == INCOMPLETE or end > size:
-                segment = LEAD_IN.size + next_offset if next_offset != INCOMPLETE else size - position
-                return max(end - size, 0) if next_offset != INCOMPLETE else 0, segment
+            if end is None:
+                return 0, size - position
+            if end > size:
+                return end - size, end - position
             position = end
+    if position < size:  # a lead-in cut short
+        return LEAD_IN.size - (size - position), LEAD_IN.size
     return None
 
 
