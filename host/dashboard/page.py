@@ -431,10 +431,8 @@ class Page:
         following the recording, and at once when the user moves the cursor (``user``) or the
         recording has ended."""
         f = self.shared.follower
-        if self.shared.live_version != self.live_seen:
-            self.live_seen = self.shared.live_version
-            self._update_link()
-            self._update_map()
+        live_moved = self.shared.live_version != self.live_seen
+        self.live_seen = self.shared.live_version
         now = time.monotonic()
         if f.version != self.trends_seen and (user or f.finished or now - self.trends_at >= 1.0 / TREND_UPDATES_PER_S):
             self.trends_seen, self.trends_at = f.version, now
@@ -443,6 +441,9 @@ class Page:
             self.markers.data = {"t": list(f.markers_t), "text": list(f.markers_text)}
         seen = (f.version, self.follow.active, None if self.follow.active else self.slider.value)
         if seen == self.seen:
+            if live_moved:
+                self._update_link()
+                self._update_map()
             return
         self.seen = seen
         end = f.end_time_s
