@@ -116,6 +116,25 @@ def test_a_page_of_a_finished_file_has_its_whole_history(hostile_file):
     assert f"{comfort['PMV'][-1]:.2f}" in page.readout.text
 
 
+def test_legend_entries_stand_apart_from_the_streamed_data_and_hide_their_line(hostile_file):
+    """BokehJS rebuilds a legend when any model its entries reach changes: no entry reaches a
+    streamed source (or the not-applicable strips), and clicking one (its stand-in's visible,
+    as BokehJS sets it) hides the line it names."""
+    _, page = page_of(hostile_file)
+    streamed = {id(s) for s in page.sources.values()} | {id(page.na)}
+    for fig in page.figures.values():
+        for item in fig.legend[0].items:
+            assert all(id(r.data_source) not in streamed for r in item.renderers)
+    ta = page.figures["ta"]
+    lines = [r for r in ta.renderers if r.data_source is page.sources[layout.AIR_TEMPERATURE]]
+    stand_in = ta.legend[0].items[3].renderers[0]
+    assert stand_in.glyph.line_color == lines[3].glyph.line_color
+    stand_in.visible = False
+    assert [line.visible for line in lines] == [True] * 3 + [False] + [True] * (len(lines) - 4)
+    stand_in.visible = True
+    assert lines[3].visible
+
+
 def test_a_page_of_a_growing_file_streams_what_is_new(tmp_path):
     """A page made while the recorder writes the file (the virtual manikin, in another thread)
     follows it to its end: every row of the finished file (one per second), in order."""

@@ -49,6 +49,17 @@ return await until(() => Array.from(model('trend_pmv').renderers.filter(r => r.d
                    'the marker drawn from the file');
 """
 
+# a click on a legend entry (BokehJS listens for pointerdown) hides its line, through the server
+HIDE = """
+const fig = await until(() => model('trend_ta'), 'the air temperature plot');
+const legend = fig.right.find((m) => m.items !== undefined);
+const entry = await until(() => view('trend_ta').views.find_one(legend).entries.find((e) => e.label === arguments[0]),
+                          'the legend entry');
+entry.el.dispatchEvent(new PointerEvent('pointerdown', {bubbles: true}));
+return await until(() => fig.renderers.filter((r) => (r.data_source.name ?? '').startsWith('source_') && !r.visible)
+                   .map((r) => r.glyph.y.field).join(), 'the line hidden');
+"""
+
 
 def step(driver, body: str, *args):
     """Run an in-page step (STEP) and return its value; fail with what was not reached."""
@@ -88,7 +99,8 @@ def local_resources(driver, origin: str) -> list:
 @pytest.mark.long
 def test_the_dashboard_of_a_heatup_recording(chromium, tmp_path):
     """PMV appears and changes, 40 sensor marks, a marker typed in the page lands in the TDMS
-    file, nothing from elsewhere, no console error; screenshots at two times."""
+    file, a click on a legend entry hides its line, nothing from elsewhere, no console error;
+    screenshots at two times."""
     out = tmp_path / "heatup.tdms"
     p = subprocess.Popen([str(TCM), "record", "--port", "sim://heatup?speed=10", "--out", str(out),
                           "--duration", "3600", "--no-live", "--dashboard"], stdout=subprocess.PIPE,
@@ -102,6 +114,7 @@ def test_the_dashboard_of_a_heatup_recording(chromium, tmp_path):
         chromium.save_screenshot(str(ARTEFACTS / "dashboard-1-heatup.png"))
         step(chromium, MARK, MARKER)  # typed as a user's input events, then the button clicked
         chromium.save_screenshot(str(ARTEFACTS / "dashboard-2-marker.png"))
+        assert step(chromium, HIDE, "Forehead") == "c0"  # the first air temperature channel
         origin = url.rstrip("/")
         assert local_resources(chromium, origin) == []
         assert browser.severe_console_lines(chromium) == []

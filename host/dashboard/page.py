@@ -74,6 +74,22 @@ TRENDS = (
     Trend("teq", "Equivalent temperature per body segment (ISO 14505-2)", "°C",
           ((layout.EQUIVALENT_TEMPERATURE, None, None),)),
 )
+# The page's roots placed by the browser (CSS), not by BokehJS: a changed text re-lays out only
+# its own root. As one layout, every readout update (twice a second) made BokehJS measure and
+# re-lay out the whole page, every trend plot included.
+PAGE_TEMPLATE = """{% from macros import embed %}
+{% block contents %}
+<div style="display:flex; align-items:baseline">{{ embed(roots.title) }}{{ embed(roots.state) }}</div>
+{{ embed(roots.readout) }}
+{{ embed(roots.controls) }}
+<div style="display:flex; gap:10px">
+  {{ embed(roots.map_panel) }}
+  <div><b>Faults and link</b>{{ embed(roots.link) }}<b>Device log</b>{{ embed(roots.device_log) }}</div>
+</div>
+{{ embed(roots.trends) }}
+{{ embed(roots.na_reasons) }}
+{% endblock %}
+"""
 BAND_COLOURS = ("#1a9850", "#91cf60", "#d9ef8b")  # categories A, B, C
 
 # The body map's quantities: label -> (group, sensor type whose marks it colours)
@@ -114,6 +130,19 @@ def na_intervals(t_s: np.ndarray, applicable: np.ndarray, masks: np.ndarray, ste
         x1.append(b + step_s)
         reason.append("; ".join(words) or "no value")
     return {"x0": x0, "x1": x1, "reason": reason}
+
+
+def legend_item(label: str, stand_in, shown) -> LegendItem:
+    """A legend entry for the renderer ``shown``, drawn from ``stand_in``: a renderer of the same
+    look whose data never changes (one NaN row: BokehJS draws a legend glyph from a row, and a
+    NaN is nowhere on the plot). Clicking the entry hides both (through the server).
+
+    BokehJS 3.9 rebuilds a legend's HTML and its canvases whenever any model its items reach
+    changes, the renderers' data sources included: entries on the streamed lines themselves
+    cost the browser a rebuild of every legend with every update (a third of a core, measured).
+    """
+    stand_in.on_change("visible", lambda attr, old, new: setattr(shown, "visible", new))
+    return LegendItem(label=value(label), renderers=[stand_in])
 
 
 class Page:
@@ -165,10 +194,12 @@ class Page:
         self.log = PreText(text="", name="device_log", width=520, height=160)
         self.na_text = PreText(text="", name="na_reasons", width=1000, height=160)
         self.trends = column(children=[], name="trends")
-        side = column(Div(text="<b>Faults and link</b>"), self.link, Div(text="<b>Device log</b>"), self.log)
-        controls = row(self.slider, self.follow, self.marker_text, self.marker_button, self.marker_note)
-        self.doc.add_root(column(row(self.title, self.state), self.readout, controls,
-                                 row(column(self.quantity, self.map), side), self.trends, self.na_text))
+        controls = row(self.slider, self.follow, self.marker_text, self.marker_button, self.marker_note,
+                       name="controls")
+        for root in (self.title, self.state, self.readout, controls, column(self.quantity, self.map, name="map_panel"),
+                     self.link, self.log, self.trends, self.na_text):
+            self.doc.add_root(root)
+        self.doc.template = PAGE_TEMPLATE
         self.doc.title = f"tcm dashboard: {s.path.name}"
 
     def _build_map(self) -> None:
@@ -245,7 +276,8 @@ class Page:
             strips = fig.vstrip(x0="x0", x1="x1", source=self.na, fill_color="#888888", fill_alpha=0.25,
                                 line_alpha=0.0, level="underlay")
             fig.add_tools(HoverTool(renderers=[strips], tooltips=[("PMV not applicable", "@reason")]))
-            fig.legend[0].items = [LegendItem(label=value("PMV not applicable"), renderers=[strips])]
+            stand_in = fig.vstrip(x0=[math.nan], x1=[math.nan], fill_color="#888888", fill_alpha=0.25, line_alpha=0.0)
+            fig.legend[0].items = [legend_item("PMV not applicable", stand_in, strips)]
         fig.vspan(x="t", source=self.markers, line_color="#d62728", line_dash="dashed", line_width=1.5)
         if trend.key == "pmv":
             fig.add_layout(LabelSet(x="t", y=4, y_units="screen", text="text", source=self.markers,
@@ -277,10 +309,10 @@ class Page:
                 for k, name in enumerate(names):
                     column_name = f"c{group.channels.index(name)}"
                     label = labels[k] if labels else name
-                    line = fig.line(x="t", y=column_name, source=source, line_width=1.6,
-                                    line_color=LINE_COLOURS[(len(items) + k) % len(LINE_COLOURS)],
-                                    line_dash="dashed" if name == "PMV model" else "solid")
-                    items.append(LegendItem(label=value(label), renderers=[line]))
+                    look = {"line_width": 1.6, "line_color": LINE_COLOURS[(len(items) + k) % len(LINE_COLOURS)],
+                            "line_dash": "dashed" if name == "PMV model" else "solid"}
+                    line = fig.line(x="t", y=column_name, source=source, **look)
+                    items.append(legend_item(label, fig.line(x=[math.nan], y=[math.nan], **look), line))
                 legend.items = items
                 self.drawn.setdefault(trend.key, set()).add(group_name)
                 changed = True
