@@ -6,10 +6,11 @@ The pipeline streams, so the peak RSS of the two should be about the same.
 Then the same recording with ``--dashboard`` and a client connected, against the run without,
 in this benchmark run (issue 15: at least 90 %): headless Chromium (Debian's chromium and
 chromedriver) showing the page, drawing on the same cores as the recorder. (A Bokeh client
-session cannot stand in: the server signs its session ids, so only its own pages connect.) Rates are counted from the moment the client has the page (the same moment in the
-run without): device time recorded after it, over the wall time after it, so the client's
-start-up does not flatter the ratio. Each variant runs twice, alternately with a run without;
-the better run of each counts.
+session cannot stand in: the server signs its session ids, so only its own pages connect.)
+Rates are counted from the moment the client has the page (the same moment in the run without):
+device time recorded after it, over the wall time after it, so the client's start-up does not
+flatter the ratio. Each variant runs ROUNDS times, alternately with a run
+without; the best run of each counts (a shared machine only ever makes a run slower).
 """
 import os
 import subprocess
@@ -42,6 +43,7 @@ def run(capture, out):
 DASHBOARD_HOURS = 8  # long enough that the recording outlasts the measuring window
 WINDOW_S = 15.0  # the rates are measured over this much wall time after the client has the page
 START_S = 3.0  # and at least this long after the start
+ROUNDS = 3
 
 
 def recorded_s(path) -> float:
@@ -110,7 +112,7 @@ def compare_dashboard(folder):
     kinds = [CHROMIUM]
     rates = {kind: [] for kind in [None] + kinds}
     start_s = START_S
-    for _ in range(2):
+    for _ in range(ROUNDS):
         for kind in kinds + [None]:  # the runs without are measured from the latest such moment
             rate, begin, _ = dashboard_run(capture, Path(folder) / "dashboard.tdms", folder, kind, start_s)
             start_s = max(start_s, begin)
