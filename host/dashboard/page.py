@@ -6,10 +6,10 @@ tab opened late has the whole history; a periodic callback then streams what is 
 page goes to the recorder as a request (``Shared.add_marker``), and a tab closed, stuck or slow
 costs the recorder nothing (the server is another process).
 
-What the device says (channel names, log text) reaches the browser as data only: legend labels
-and titles are drawn on the canvas, tooltips show data fields (escaped by BokehJS), log lines go
-into a ``PreText``, and the few HTML panels are built here with every device string passed
-through ``html.escape``.
+What the device says (channel names, log text) reaches the browser as data only: titles are
+drawn on the canvas, legend labels are text nodes, tooltips show data fields (escaped by
+BokehJS), log lines go into a ``PreText``, and the few HTML panels are built here with every
+device string passed through ``html.escape``.
 """
 from __future__ import annotations
 
