@@ -3,6 +3,7 @@ Bokeh document) of a finished and of a growing file, the token off the loopback 
 the page's resources, the live channel that never waits, and the child that ends with its
 recorder (docs/dashboard.md). The real browser: tests/test_dashboard_browser.py."""
 import http.client
+import logging
 import os
 import re
 import signal
@@ -114,6 +115,18 @@ def test_a_page_of_a_finished_file_has_its_whole_history(hostile_file):
     assert page.slider.end == last_kept
     assert "finished (end of stream)" in page.state.text
     assert f"{comfort['PMV'][-1]:.2f}" in page.readout.text
+
+
+def test_a_page_before_the_first_rows_says_where_the_trends_will_be(tmp_path, caplog):
+    """`tcm view` of a file not written yet: a valid document (Bokeh's checks print nothing)."""
+    shared = Shared(tmp_path / "not-yet.tdms")
+    shared.poll()
+    doc = Document()
+    page = Page(doc, shared)
+    with caplog.at_level(logging.WARNING, logger="bokeh"):
+        doc.validate()
+    assert caplog.records == []
+    assert "appear" in page.trends.children[0].text
 
 
 def test_legend_entries_stand_apart_from_the_streamed_data_and_hide_their_line(hostile_file):

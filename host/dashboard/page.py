@@ -193,7 +193,7 @@ class Page:
         self.link = Div(text="", name="link", width=520, height=300)
         self.log = PreText(text="", name="device_log", width=520, height=160)
         self.na_text = PreText(text="", name="na_reasons", width=1000, height=160)
-        self.trends = column(children=[], name="trends")
+        self.trends = column(children=[Div(text="The trends appear with the recording's first rows.")], name="trends")
         controls = row(self.slider, self.follow, self.marker_text, self.marker_button, self.marker_note,
                        name="controls")
         for root in (self.title, self.state, self.readout, controls, column(self.quantity, self.map, name="map_panel"),
