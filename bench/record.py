@@ -9,8 +9,8 @@ chromedriver) showing the page, drawing on the same cores as the recorder. (A Bo
 session cannot stand in: the server signs its session ids, so only its own pages connect.)
 Rates are counted from the moment the client has the page (the same moment in the run without):
 device time recorded after it, over the wall time after it, so the client's start-up does not
-flatter the ratio. Each variant runs ROUNDS times, alternately with a run
-without; the best run of each counts (a shared machine only ever makes a run slower).
+flatter the ratio. Each variant runs ROUNDS times, alternately with a run without; the best
+run of each counts (a shared machine only ever makes a run slower).
 """
 import os
 import subprocess
