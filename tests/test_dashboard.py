@@ -28,6 +28,7 @@ from host.tdms import layout
 from host.tdms.reader import read_recording
 from protocol import constants as C
 from tests import captures
+from tests.browser import wait_for
 from tests.host_helpers import TCM, tcm_here
 
 DEADLINE_S = 60.0
@@ -160,11 +161,13 @@ def test_a_page_of_a_growing_file_streams_what_is_new(tmp_path):
         wait_until(lambda: out.exists(), "the file")
         shared, page = page_of(out)
         states = {page.state.text}
-        while thread.is_alive() or not shared.follower.finished:
-            time.sleep(0.05)
+        def followed_to_the_end() -> bool:
             shared.poll()
             page.update()
             states.add(page.state.text)
+            return not thread.is_alive() and shared.follower.finished
+
+        wait_until(followed_to_the_end, "the end of the recording on the page")
     finally:
         thread.join(DEADLINE_S)
         recorder.session.port.close()
@@ -288,11 +291,7 @@ def port_open(port: int) -> bool:
 
 
 def wait_until(condition, what: str):
-    deadline = time.monotonic() + DEADLINE_S
-    while not condition():
-        if time.monotonic() > deadline:
-            raise AssertionError(f"{what} not within {DEADLINE_S:.0f} s")
-        time.sleep(0.05)
+    wait_for(condition, DEADLINE_S, every_s=0.05, what=what)
 
 
 @pytest.mark.parametrize("end", ["duration", "SIGKILL"])
