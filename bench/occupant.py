@@ -1,7 +1,8 @@
 """Benchmark: the thermophysiological occupant (issue 23), against pythermalcomfort's JOS3.
 
 1. One occupant, a 3600 s heat-up (air 5 -> 30 degC, radiant 2 K below, 0.15 m/s, 50 % rh) at
-   1 s steps: JOS-3 alone, and JOS-3 with the Berkeley sensation and comfort
+   1 s steps: JOS-3 alone (one ``step`` call a step, and every step in one ``run``), and JOS-3
+   with the Berkeley sensation and comfort
    (:class:`comfort.occupant.model.OccupantModel`) fed the whole recording at once and one row per
    call (as a live recording feeds it), as multiples of real time (goal >= 1000 x); pythermalcomfort
    4.8.1's JOS3 through the same heat-up beside it.
@@ -107,6 +108,9 @@ def main(argv=None):
         for k in range(1, t.size):
             occ.step(ta[k], tr[k], 0.15, 50.0, clo, 1.2, 1.0)
 
+    def jos3_run(occ):
+        occ.run(ta[1:, None, None], tr[1:, None, None], 0.15, 50.0, clo, 1.2, np.ones(t.size - 1))
+
     def model_whole(model):
         model.advance(t, ta[:, None, None], tr[:, None, None], 0.15, 50.0, np.ones(t.size, bool))
 
@@ -119,6 +123,7 @@ def main(argv=None):
 
     rows = []
     for label, make, run in (("JOS-3 (comfort.occupant.jos3)", lambda: Occupants(Body.of()), jos3_alone),
+                             ("JOS-3, every step in one run()", lambda: Occupants(Body.of()), jos3_run),
                              ("JOS-3 + Berkeley, whole recording", new_model, model_whole),
                              ("JOS-3 + Berkeley, one row a call", new_model, model_live)):
         rows.append((label, *timed(make, run, args.repeat)))
@@ -127,7 +132,7 @@ def main(argv=None):
     for label, wall, cpu in rows:
         print(f"  {label:36s}: {wall:7.2f} s wall ({HEATUP_S / wall:6.0f} x real time), {cpu:7.2f} s CPU "
               f"({HEATUP_S / cpu:6.0f} x)")
-    best = rows[1][1]
+    best = rows[2][1]
     print(f"  goal >= {REAL_TIME_GOAL:.0f} x real time (JOS-3 + Berkeley, whole recording): "
           f"{HEATUP_S / best:.0f} x -> {'met' if HEATUP_S / best >= REAL_TIME_GOAL else 'NOT met'}")
 

@@ -163,6 +163,25 @@ def test_hardy_and_stolwijk_1966_cold_step_as_in_the_jos3_validation():
     assert at[180][0] < at[60][0] - 4.0  # the cold period cools the skin by several kelvin
 
 
+@pytest.mark.parametrize("posture", ["sitting", "lying"])  # lying: the exchange depends on the skin, step by step
+def test_a_run_is_its_steps_one_by_one(monkeypatch, posture):
+    """``Occupants.run`` (the exchange with the environment of many steps at once, in blocks of
+    ``EXCHANGE_ROWS`` steps) ends every step where a ``step`` call after the other does, within
+    1e-12 K (the order of a sum may differ between one row and many)."""
+    monkeypatch.setattr(J.Occupants, "EXCHANGE_ROWS", 7)  # several blocks, the last one short
+    ta = np.linspace(5.0, 30.0, 50)[:, None, None] + np.linspace(0.0, 2.0, 17)  # (50, 1, 17)
+    v = np.linspace(0.05, 0.8, 17)  # natural and forced convection
+    dt = np.linspace(1.0, 120.0, 50)
+    at_once, one_by_one = ours(*BODIES["standard"]), ours(*BODIES["standard"])
+    at_once.posture = one_by_one.posture = posture
+    path = at_once.run(ta, ta - 2.0, v, 50.0, 0.7, 1.3, dt)
+    assert path.shape == (50, 1, 85)
+    for k in range(50):
+        one_by_one.step(ta[k], ta[k] - 2.0, v, 50.0, 0.7, 1.3, dt[k])
+        np.testing.assert_allclose(path[k], one_by_one.t_body_c, atol=1e-12, rtol=0, err_msg=k)
+    np.testing.assert_array_equal(at_once.t_body_c, path[-1])
+
+
 def test_bad_inputs_are_refused_by_name():
     occ = J.Occupants(J.Body.of())
     with pytest.raises(ValueError, match="rh"):
@@ -171,6 +190,12 @@ def test_bad_inputs_are_refused_by_name():
         occ.step(20.0, 20.0, 0.1, 50.0, 0.5, 0.9, 1.0)
     with pytest.raises(ValueError, match="ta"):
         occ.step(np.nan, 20.0, 0.1, 50.0, 0.5, 1.2, 1.0)
+    before = occ.t_body_c.copy()
+    with pytest.raises(ValueError, match="steps"):  # a run is checked whole, before its first step
+        occ.run(20.0, 20.0, 0.1, 50.0, 0.5, 1.2, [60.0, 0.0])
+    with pytest.raises(ValueError, match="tr"):
+        occ.run(20.0, np.array([20.0, np.inf])[:, None, None], 0.1, 50.0, 0.5, 1.2, [60.0, 60.0])
+    np.testing.assert_array_equal(occ.t_body_c, before)
     with pytest.raises(ValueError, match="height"):
         J.Body.of(height_m=3.5)
     with pytest.raises(ValueError, match="sex"):

@@ -40,7 +40,10 @@ Options of the reference code that are off by default there stay off here (the s
 threshold, the limit on the shivering rate, cold acclimation, active brown adipose tissue).
 
 Everything is vectorised over the leading axis: ``n`` occupants (campaign parameter sets) are
-stepped together.
+stepped together. :meth:`Occupants.run` takes many steps in one call (a recording's slow rows):
+their exchange with the environment (step 1) depends on the climate only, except the lying
+posture's natural convection, so it is computed for all of them at once, and each step does
+the rest.
 """
 
 import dataclasses
@@ -54,6 +57,14 @@ from . import jos3_parameters as P
 from .segments import N_SEGMENTS
 
 _W = P.STANDARD_AREA_M2 / P.STANDARD_AREA_M2.sum()  # area weights of the standard body
+_MINUS_RECEPTOR = -P.RECEPTOR  # the cold signal: -min(err_skin, 0) weighted by the receptors
+#: Gains of the head core error and of the skin signal in the sweating, vasodilation and
+#: vasoconstriction signals.
+_REGULATION_CORE = np.array([P.SWEAT_SIGNAL[0], P.DILATION_SIGNAL[0], P.CONSTRICTION_SIGNAL[0]])
+_REGULATION_SKIN = np.array([P.SWEAT_SIGNAL[1], P.DILATION_SIGNAL[1], P.CONSTRICTION_SIGNAL[1]])
+_AVA_TRUNK = np.asarray(P.AVA_TRUNK_WEIGHTS) / sum(P.AVA_TRUNK_WEIGHTS)  # chest, back, pelvis core
+#: The AVA signals' constant part, hand and foot: ``AVA_SKIN x offset + AVA_CORE x offset + bias``.
+_AVA_BIAS = np.array([P.AVA_SKIN * skin + P.AVA_CORE * core + P.AVA_BIAS for skin, core, _ in (P.AVA_HAND, P.AVA_FOOT)])
 SEXES = ("male", "female")
 
 
@@ -196,11 +207,29 @@ class _Constants:
         bat = (10.0 ** (P.NST_BMI[0] * bmi + P.NST_BMI[1]) * _by_upper_bound(body.age, P.NST_AGE)
                * _by_upper_bound(body.age, P.NST_BAT_POSITIVE_SHARE))
         self.nst_max_w = P.NST_THRESHOLD[0] * bat + P.NST_THRESHOLD[1]
-        self.nst = self.area_rate[:, None] * P.NST_SHARE
+        nst = self.area_rate[:, None] * P.NST_SHARE
+        # blood flows at rest, L/h
+        self.core_blood = P.CORE_BLOOD_BASAL * self.blood_rate[:, None]
+        self.muscle_blood = P.MUSCLE_BLOOD_BASAL[N.LAYERED] * self.blood_rate[:, None]
+        self.skin_blood = P.SKIN_BLOOD_BASAL * self.blood_rate[:, None]
+        self.ava_flow = np.array([P.AVA_HAND[2], P.AVA_FOOT[2]]) * self.blood_rate[:, None]  # hand, foot
+        # per unit of the shivering and non-shivering signals: heat of every node (W), of the
+        # whole body (W) and the blood flow the shivering's work brings (L/h)
+        self.shiver_nodes = np.zeros((n, N.N_NODES))
+        self.shiver_nodes[:, N.CORE[N.UNLAYERED]] = self.shiver[:, N.UNLAYERED]
+        self.shiver_nodes[:, N.MUSCLE] = self.shiver[:, N.LAYERED]
+        self.shiver_total = self.shiver.sum(axis=1)
+        self.shiver_blood = np.zeros((n, N.N_FLOWS))
+        self.shiver_blood[:, N.CORE_FLOWS][:, N.UNLAYERED] = self.shiver[:, N.UNLAYERED] * P.WORK_BLOOD_L_H_PER_W
+        self.shiver_blood[:, N.MUSCLE_FLOWS] = self.shiver[:, N.LAYERED] * P.WORK_BLOOD_L_H_PER_W
+        self.nst_nodes = np.zeros((n, N.N_NODES))
+        self.nst_nodes[:, N.CORE] = nst
+        self.nst_total = nst.sum(axis=1)
 
 
 def _convection(posture, v, ta, t_skin):
-    """Convective coefficient per segment, W/(m2 K), before the whole-body scaling."""
+    """Convective coefficient per segment, W/(m2 K): natural below 0.2 m/s, ``a v^b`` above,
+    scaled to the whole-body value; arrays of shape (..., n, 17)."""
     if posture == "lying":
         a, b = P.NATURAL_CONVECTION_LYING
         natural = a * np.abs(ta - t_skin) ** b
@@ -210,23 +239,59 @@ def _convection(posture, v, ta, t_skin):
     hc = np.where(v < P.FORCED_FROM_M_S, natural, forced)
     low, gain, power = P.WHOLE_BODY_CONVECTION
     whole = np.maximum(low, gain * (v @ _W) ** power)
-    return hc * (whole / (hc @ _W))[:, None]
+    return hc * (whole / (hc @ _W))[..., None]
+
+
+def _exchange(c, fixed, posture, ta, tr, v, rh, t_skin=None):
+    """The heat exchange with the environment (section 2.3) of one or many steps: inputs of shape
+    (..., n, 17); the skin temperature only for the lying posture, whose natural convection
+    depends on it.
+
+    Returns the dry conductance to the environment ``A / R_dry`` (W/K), the heat it brings at the
+    operative temperature ``A / R_dry x t_o`` (W), the evaporative conductance ``A / R_evap``
+    (W/kPa), the air's vapour pressure (kPa), all (..., n, 17), and respiration's loss per watt
+    of heat production, ``0.0014 (34 - ta) + 0.0173 (5.87 - pa)`` in the head's air (taken from
+    the chest core), (..., n).
+    """
+    hc = _convection(posture, v, ta, t_skin)
+    hr, f_cl = fixed.hr, fixed.f_cl
+    to = (hc * ta + hr * tr) / (hc + hr)
+    g_dry = c.area_m2 / (1.0 / ((hc + hr) * f_cl) + fixed.r_dry_clothing)
+    g_evap = c.area_m2 / (1.0 / (P.LEWIS_K_KPA * hc * f_cl) + fixed.r_evap_clothing)
+    pa_kpa = annex_d_saturation_kpa(ta) * rh / 100.0
+    respiration = (P.RESPIRATION_SENSIBLE[0] * (P.RESPIRATION_SENSIBLE[1] - ta[..., 0])
+                   + P.RESPIRATION_LATENT[0] * (P.RESPIRATION_LATENT[1] - pa_kpa[..., 0]))
+    return g_dry, g_dry * to, g_evap, pa_kpa, respiration
 
 
 class _Fixed:
     """The terms of a step that depend only on the bodies, the posture, the clothing (n, 17) and
     the activity (n,): radiative coefficient and clothing area factor, the clothing's part of
-    the dry and evaporative resistances, the work heat (W, before shivering), the basal heat of
-    fat and skin (W, per occupant) and the fat's blood flow (L/h)."""
+    the dry and evaporative resistances, and what the basal metabolism and the work heat
+    ((par - 1) BMR, shared over the segments) add before any shivering: every node's heat
+    (``source``, W, (n, 85)), the whole body's (``total_w``, W, (n,)) and the blood flows
+    (``flows``, L/h, (n, 40), the skin and AVA flows left 0 for the step)."""
 
     def __init__(self, c, posture, clo, par):
         self.hr = P.RADIATION[posture] * (P.WHOLE_BODY_RADIATION / (P.RADIATION[posture] @ _W))
         self.f_cl = np.where(clo < 0.5, 1.0 + 0.2 * clo, 1.05 + 0.1 * clo)
         self.r_dry_clothing = 0.155 * clo
         self.r_evap_clothing = 0.155 * clo / (P.LEWIS_K_KPA * P.VAPOUR_PERMEATION)
-        self.work_w = ((par - 1.0) * c.bmr_w)[:, None] * P.WORK_SHARE
-        self.basal_fat_w, self.basal_skin_w = c.basal_fat.sum(axis=1), c.basal_skin.sum(axis=1)
-        self.bf_fat = P.FAT_BLOOD_BASAL[N.LAYERED] * c.blood_rate[:, None]
+        work_w = ((par - 1.0) * c.bmr_w)[:, None] * P.WORK_SHARE  # work heat, W: muscle if layered, else core
+        n = len(par)
+        core_w = c.basal_core.copy()
+        core_w[:, N.UNLAYERED] += work_w[:, N.UNLAYERED]
+        muscle_w = c.basal_muscle + work_w[:, N.LAYERED]
+        self.source = np.zeros((n, N.N_NODES))
+        self.source[:, N.CORE], self.source[:, N.MUSCLE] = core_w, muscle_w
+        self.source[:, N.FAT], self.source[:, N.SKIN] = c.basal_fat, c.basal_skin
+        self.total_w = self.source.sum(axis=1)
+        bf_core = c.core_blood.copy()
+        bf_core[:, N.UNLAYERED] += work_w[:, N.UNLAYERED] * P.WORK_BLOOD_L_H_PER_W
+        bf_muscle = c.muscle_blood + work_w[:, N.LAYERED] * P.WORK_BLOOD_L_H_PER_W
+        self.flows = np.zeros((n, N.N_FLOWS))
+        self.flows[:, N.CORE_FLOWS], self.flows[:, N.MUSCLE_FLOWS] = bf_core, bf_muscle
+        self.flows[:, N.FAT_FLOWS] = P.FAT_BLOOD_BASAL[N.LAYERED] * c.blood_rate[:, None]
 
 
 class Occupants:
@@ -259,9 +324,9 @@ class Occupants:
         self.t_body_c = np.full((self.n, N.N_NODES), P.INITIAL_BODY_C)
         to = self.neutral_operative_c(P.SETPOINT_PAR, 0.0, P.SETPOINT_RH_PCT, P.SETPOINT_V_M_S)
         steps, dt = P.SETPOINT_STEPS
-        climate = self._climate(to[:, None], to[:, None], P.SETPOINT_V_M_S, P.SETPOINT_RH_PCT, 0.0, P.SETPOINT_PAR)
-        for _ in range(steps):
-            self.t_body_c = self._advance(*climate, dt, passive=True)
+        climate = self._climate(to[:, None], to[:, None], P.SETPOINT_V_M_S, P.SETPOINT_RH_PCT, 0.0, P.SETPOINT_PAR,
+                                steps)
+        self._run(*climate, np.full(steps, dt), passive=True)
         self.setpoint_core_c = self.t_core_c
         self.setpoint_skin_c = self.t_skin_c
         self.posture = posture
@@ -311,26 +376,79 @@ class Occupants:
         ValueError
             For a non-finite or out-of-range input or a non-positive step.
         """
-        ta, tr, v, rh, clo, par = climate = self._climate(ta_c, tr_c, v_m_s, rh_pct, clo, par)
-        ok = (np.isfinite(ta + tr + v + rh + clo).all() and np.isfinite(par).all()
-              and min(v.min(), rh.min(), clo.min()) >= 0.0 and rh.max() <= 100.0 and par.min() >= 1.0)
+        self.run(*(np.asarray(x, dtype=np.float64)[None] for x in (ta_c, tr_c, v_m_s, rh_pct)), clo, par, [dt_s])
+
+    def run(self, ta_c, tr_c, v_m_s, rh_pct, clo, par, dt_s):
+        """Advance every occupant by ``m`` steps, one per climate row, and say where each ended.
+
+        Parameters
+        ----------
+        ta_c, tr_c, v_m_s, rh_pct : array_like, broadcastable to (m, n, 17)
+            Each step's air temperature (degC), mean radiant temperature (degC), air velocity
+            (m/s, >= 0) and relative humidity (%, 0-100) per segment.
+        clo : array_like, broadcastable to (n, 17)
+            Clothing insulation per segment during the steps, clo (>= 0).
+        par : array_like, broadcastable to (n,)
+            Physical activity ratio during the steps, >= 1.
+        dt_s : array_like, (m,)
+            Each step's length, s (> 0).
+
+        Returns
+        -------
+        ndarray, shape (m, n, 85)
+            Every node's temperature after each step, degC (the last is :attr:`t_body_c`).
+
+        Raises
+        ------
+        ValueError
+            For a non-finite or out-of-range input or a non-positive step, before any step.
+        """
+        dt = np.atleast_1d(np.asarray(dt_s, dtype=np.float64))
+        climate = ta, tr, v, rh, clo, par = self._climate(ta_c, tr_c, v_m_s, rh_pct, clo, par, dt.size)
+        ok = dt.size == 0 or (np.isfinite(ta.sum() + tr.sum() + v.sum() + rh.sum() + clo.sum() + par.sum())
+                              and min(v.min(), rh.min(), clo.min()) >= 0.0 and rh.max() <= 100.0 and par.min() >= 1.0)
         if not ok:  # say which
             for name, x, lo, hi in zip(("ta", "tr", "v", "rh", "clo", "par"), climate, (-np.inf, -np.inf, 0, 0, 0, 1),
                                        (np.inf, np.inf, np.inf, 100, np.inf, np.inf)):
                 if not np.all((x >= lo) & (x <= hi) & np.isfinite(x)):
                     raise ValueError(f"JOS-3 input {name} must be finite and within {lo:g}..{hi:g}")
-        if not (dt_s > 0 and np.isfinite(dt_s)):
-            raise ValueError(f"step {dt_s!r} s must be positive")
-        self.t_body_c = self._advance(ta, tr, v, rh, clo, par, float(dt_s))
+        if dt.ndim != 1 or not np.all((dt > 0) & np.isfinite(dt)):
+            raise ValueError(f"steps {dt_s!r} s must be positive")
+        return self._run(*climate, dt)
 
-    def _climate(self, ta, tr, v, rh, clo, par):
-        """The inputs of a step as float arrays of shape (n, 17) (and (n,) for ``par``)."""
+    #: Steps whose exchange with the environment is computed at once (times the batch's size).
+    EXCHANGE_ROWS = 4096
+
+    def _run(self, ta, tr, v, rh, clo, par, dt, passive=False):
+        """:meth:`run` of inputs in :meth:`_climate`'s shapes (no checks); ``passive`` for the set
+        points' steady state (no thermoregulation)."""
+        fixed = self._fixed(clo, par)
+        c, posture, m = self._c, self.posture, dt.size
+        out = np.empty((m, self.n, N.N_NODES))
+        t = self.t_body_c
+        rows = max(1, self.EXCHANGE_ROWS // self.n)
+        for first in range(0, m, rows):
+            block = slice(first, min(m, first + rows))
+            if posture != "lying":  # the exchange does not depend on the body: every step of the block at once
+                exchange = _exchange(c, fixed, posture, ta[block], tr[block], v[block], rh[block])
+            for i in range(block.start, block.stop):
+                if posture == "lying":
+                    x = _exchange(c, fixed, posture, ta[i], tr[i], v[i], rh[i], t[:, N.SKIN])
+                else:
+                    x = [a[i - first] for a in exchange]
+                t = out[i] = self._advance(fixed, x, t, dt[i], passive)
+        self.t_body_c = t
+        return out
+
+    def _climate(self, ta, tr, v, rh, clo, par, m):
+        """The inputs of ``m`` steps as float arrays of shape (m, n, 17), and (n, 17) for ``clo``
+        and (n,) for ``par``."""
         def full(x, shape):
             if x.__class__ is not np.ndarray or x.dtype != np.float64:
                 x = np.asarray(x, dtype=np.float64)
             return x if x.shape == shape else np.broadcast_to(x, shape)
-        shape = (self.n, N_SEGMENTS)
-        return tuple(full(x, shape) for x in (ta, tr, v, rh, clo)) + (full(par, (self.n,)),)
+        shape = (m, self.n, N_SEGMENTS)
+        return tuple(full(x, shape) for x in (ta, tr, v, rh)) + (full(clo, shape[1:]), full(par, (self.n,)))
 
     def _fixed(self, clo, par):
         """The :class:`_Fixed` terms of the posture, clothing and activity (computed again when
@@ -341,73 +459,48 @@ class Occupants:
             self._fixed_terms = _Fixed(self._c, self.posture, clo, par)
         return self._fixed_terms
 
-    def _advance(self, ta, tr, v, rh, clo, par, dt, passive=False):
-        """The body temperatures after one backward-Euler step (module docstring), from inputs of
-        :meth:`_climate`'s shapes."""
-        c, net, n = self._c, self._net, self.n
-        fixed = self._fixed(clo, par)
-        t = self.t_body_c
-        shape = (n, N_SEGMENTS)
-        t_skin, t_core = t[:, N.SKIN], t[:, N.CORE]
-        # 1. heat exchange with the environment
-        hc = _convection(self.posture, v, ta, t_skin)
-        hr, f_cl = fixed.hr, fixed.f_cl
-        to = (hc * ta + hr * tr) / (hc + hr)
-        r_dry = 1.0 / ((hc + hr) * f_cl) + fixed.r_dry_clothing
-        r_evap = 1.0 / (P.LEWIS_K_KPA * hc * f_cl) + fixed.r_evap_clothing
+    def _advance(self, fixed, exchange, t, dt, passive=False):
+        """The body temperatures (n, 85) one backward-Euler step of ``dt`` s after ``t`` (module
+        docstring), given the step's :func:`_exchange` terms."""
+        c, net = self._c, self._net
+        g_dry, g_dry_to, g_evap, pa_kpa, respiration_per_w = exchange
+        t_skin = t[:, N.SKIN]
         # 2. thermoregulation
         if passive:
-            err_core, err_skin = np.zeros(shape), np.zeros(shape)
+            err_core = err_skin = np.zeros((self.n, N_SEGMENTS))
         else:
-            err_core, err_skin = t_core - self.setpoint_core_c, t_skin - self.setpoint_skin_c
-        warm = np.maximum(err_skin, 0.0) @ P.RECEPTOR
-        cold = -np.minimum(err_skin, 0.0) @ P.RECEPTOR
-        signal, err_head = warm - cold, err_core[:, 0]
-        pa_kpa = annex_d_saturation_kpa(ta) * rh / 100.0
-        e_max = (annex_d_saturation_kpa(t_skin) - pa_kpa) / r_evap * c.area_m2
+            err_core, err_skin = t[:, N.CORE] - self.setpoint_core_c, t_skin - self.setpoint_skin_c
+        signal = err_skin @ P.RECEPTOR  # warm - cold
+        cold = np.minimum(err_skin, 0.0) @ _MINUS_RECEPTOR
+        err_head = err_core[:, 0]
+        # sweating, vasodilation and vasoconstriction signals: each max(a err_head + b signal, 0)
+        sweat_signal, dilation, constriction = np.maximum(
+            err_head[:, None] * _REGULATION_CORE + signal[:, None] * _REGULATION_SKIN, 0.0).T[:, :, None]
+        e_max = (annex_d_saturation_kpa(t_skin) - pa_kpa) * g_evap
         e_max = np.where(e_max == 0.0, 0.001, e_max)
-        sweat_signal = np.maximum(P.SWEAT_SIGNAL[0] * err_head + P.SWEAT_SIGNAL[1] * signal, 0.0)
-        e_sweat = c.sweat * sweat_signal[:, None] * 2.0 ** (err_skin / 10.0)
-        wet = np.minimum(0.06 + 0.94 * e_sweat / e_max, 1.0)
-        e_skin = wet * e_max
-        dilation = np.maximum(P.DILATION_SIGNAL[0] * err_head + P.DILATION_SIGNAL[1] * signal, 0.0)
-        constriction = np.maximum(P.CONSTRICTION_SIGNAL[0] * err_head + P.CONSTRICTION_SIGNAL[1] * signal, 0.0)
-        bf_skin = ((1.0 + c.dilation * dilation[:, None]) / (1.0 + P.VASOCONSTRICTION * constriction[:, None])
-                   * P.SKIN_BLOOD_BASAL * 2.0 ** (err_skin / 6.0) * c.blood_rate[:, None])
+        e_sweat = c.sweat * sweat_signal * np.exp2(err_skin / 10.0)
+        e_skin = np.minimum(0.06 + 0.94 * e_sweat / e_max, 1.0) * e_max  # wettedness x maximum
+        bf_skin = ((1.0 + c.dilation * dilation) / (1.0 + P.VASOCONSTRICTION * constriction)
+                   * np.exp2(err_skin / 6.0) * c.skin_blood)
         if passive:
-            ava_hand = ava_foot = np.zeros(n)
+            ava = 0.0
         else:
-            err_trunk = err_core[:, 2:5] @ np.asarray(P.AVA_TRUNK_WEIGHTS) / sum(P.AVA_TRUNK_WEIGHTS)
-            err_mean_skin = err_skin @ _W
-            ava = [np.minimum(np.maximum(P.AVA_SKIN * (err_mean_skin + skin_off) + P.AVA_CORE * (err_trunk + core_off)
-                                         + P.AVA_BIAS, 0.0), 1.0) * flow * c.blood_rate  # clipped to 0..1
-                   for skin_off, core_off, flow in (P.AVA_HAND, P.AVA_FOOT)]
-            ava_hand, ava_foot = ava
-        q_shiver = c.shiver * np.maximum(P.SHIVER_GAIN * cold * -err_head, 0.0)[:, None]
-        q_nst = c.nst * np.minimum(P.NST_GAIN * cold, c.nst_max_w)[:, None]
-        # 3. heat production
-        work = fixed.work_w + q_shiver  # work and shivering, W
-        q_core = c.basal_core + q_nst
-        q_core[:, N.UNLAYERED] += work[:, N.UNLAYERED]
-        q_muscle = c.basal_muscle + work[:, N.LAYERED]
-        q_total = q_core.sum(axis=1) + q_muscle.sum(axis=1) + fixed.basal_fat_w + fixed.basal_skin_w
-        respiration = q_total * (P.RESPIRATION_SENSIBLE[0] * (P.RESPIRATION_SENSIBLE[1] - ta[:, 0])
-                                 + P.RESPIRATION_LATENT[0] * (P.RESPIRATION_LATENT[1] - pa_kpa[:, 0]))
-        bf_core = P.CORE_BLOOD_BASAL * c.blood_rate[:, None]
-        bf_core[:, N.UNLAYERED] += work[:, N.UNLAYERED] * P.WORK_BLOOD_L_H_PER_W
-        bf_muscle = P.MUSCLE_BLOOD_BASAL[N.LAYERED] * c.blood_rate[:, None] + work[:, N.LAYERED] * P.WORK_BLOOD_L_H_PER_W
-        flows = np.concatenate([bf_core, bf_skin, bf_muscle, fixed.bf_fat, ava_hand[:, None], ava_foot[:, None]],
-                               axis=1)
+            err_trunk, err_mean_skin = err_core[:, 2:5] @ _AVA_TRUNK, err_skin @ _W
+            ava = np.minimum(np.maximum((P.AVA_SKIN * err_mean_skin + P.AVA_CORE * err_trunk)[:, None] + _AVA_BIAS,
+                                        0.0), 1.0) * c.ava_flow  # one hand, one foot: clipped to 0..1
+        shiver = np.maximum(P.SHIVER_GAIN * cold * -err_head, 0.0)[:, None]
+        nst = np.minimum(P.NST_GAIN * cold, c.nst_max_w)[:, None]
+        # 3. heat production and blood flows
+        q_total = fixed.total_w + c.shiver_total * shiver[:, 0] + c.nst_total * nst[:, 0]
+        flows = fixed.flows + c.shiver_blood * shiver
+        flows[:, N.SKIN_FLOWS] = bf_skin
+        flows[:, N.AVA_FLOWS] = ava
         # 4. the network, implicit in time
         coupling = net.couplings(c.conductance, flows)
-        g_env = c.area_m2 / r_dry
         storage = c.capacity / dt
         diagonal = storage + net.row_sums(coupling)
-        diagonal[:, N.SKIN] += g_env
-        rhs = storage * t
-        rhs[:, N.SKIN] += g_env * to + c.basal_skin - e_skin
-        rhs[:, N.CORE] += q_core
-        rhs[:, N.CORE[2]] -= respiration
-        rhs[:, N.MUSCLE] += q_muscle
-        rhs[:, N.FAT] += c.basal_fat
+        diagonal[:, N.SKIN] += g_dry
+        rhs = storage * t + fixed.source + c.shiver_nodes * shiver + c.nst_nodes * nst
+        rhs[:, N.SKIN] += g_dry_to - e_skin
+        rhs[:, N.CORE[2]] -= q_total * respiration_per_w
         return net.solve(coupling, diagonal, rhs)

@@ -83,6 +83,10 @@ FLOW_VARIABLES = ([("core", s) for s in SEGMENTS] + [("skin", s) for s in SEGMEN
                      ("ava", "hand"), ("ava", "foot")])
 _FLOW = {v: i for i, v in enumerate(FLOW_VARIABLES)}
 N_FLOWS = len(FLOW_VARIABLES)
+#: Where each kind of flow is in a (..., N_FLOWS) array of :data:`FLOW_VARIABLES`.
+CORE_FLOWS, SKIN_FLOWS = slice(0, N_SEGMENTS), slice(N_SEGMENTS, 2 * N_SEGMENTS)
+MUSCLE_FLOWS, FAT_FLOWS = slice(2 * N_SEGMENTS, 2 * N_SEGMENTS + 2), slice(2 * N_SEGMENTS + 2, 2 * N_SEGMENTS + 4)
+AVA_FLOWS = slice(2 * N_SEGMENTS + 4, N_FLOWS)
 
 
 def _flow(*names):

@@ -22,7 +22,7 @@ import dataclasses
 
 import numpy as np
 
-from . import berkeley
+from . import berkeley, jos3_network
 from .clothing import segment_clo
 from .jos3 import Body, Occupants, basal_w_m2, mean_skin_c
 from .mapping import InputHold
@@ -34,6 +34,7 @@ from .start import StartSpec
 NEUTRAL_STEPS = (12, 3600.0)
 NEUTRAL_RH_PCT, NEUTRAL_V_M_S = 50.0, 0.1
 CORE_SEGMENT = INDEX["pelvis"]
+N_SKIN, N_CORE_MEASURED = jos3_network.SKIN, jos3_network.CORE[CORE_SEGMENT]  # nodes
 
 @dataclasses.dataclass(frozen=True)
 class OccupantSettings:
@@ -111,8 +112,8 @@ class OccupantModel:
         self.posture, self.start = posture, start
         neutral = Occupants(self.body, posture)
         to = neutral.neutral_operative_c(self.par, float(clo), NEUTRAL_RH_PCT, NEUTRAL_V_M_S)
-        for _ in range(NEUTRAL_STEPS[0]):
-            neutral.step(to[:, None], to[:, None], NEUTRAL_V_M_S, NEUTRAL_RH_PCT, self.clo, self.par, NEUTRAL_STEPS[1])
+        neutral.run(to[:, None], to[:, None], NEUTRAL_V_M_S, NEUTRAL_RH_PCT, self.clo, self.par,
+                    np.full(NEUTRAL_STEPS[0], NEUTRAL_STEPS[1]))
         self.t_skin_neutral_c = neutral.t_skin_c
         self.t_skin_mean_neutral_c = neutral.t_skin_mean_c
         self.occupants = Occupants(self.body, posture)
@@ -124,7 +125,7 @@ class OccupantModel:
         else:
             room, v0, rh0 = start.ta_c, start.v_m_s, start.rh_pct
         self._hold = [InputHold(np.broadcast_to(x, (self.n, N_SEGMENTS))) for x in (room, room, v0, rh0)]
-        self._last = None  # (t_s, t_skin, t_core) of the previous row
+        self._last_t = None  # time of the previous row, s
 
     def advance(self, t_s, ta_c, tr_c, v_m_s, rh_pct, transient):
         """The occupants at the next rows.
@@ -151,19 +152,21 @@ class OccupantModel:
         given = [np.broadcast_to(np.asarray(x, dtype=np.float64), shape) for x in (ta_c, tr_c, v_m_s, rh_pct)]
         given[2], given[3] = np.maximum(given[2], 0.0), np.clip(given[3], 0.0, 100.0)  # NaN stays NaN
         ta, tr, v, rh = (h.apply(x) for h, x in zip(self._hold, given))
-        skin, core = np.empty(shape), np.empty((m, n))
-        rate_skin, rate_core = np.zeros(shape), np.zeros((m, n))
         occ = self.occupants
-        for i in range(m):
-            if self._last is not None:
-                t0, skin0, core0 = self._last
-                dt = t[i] - t0
-                if dt > 0:
-                    occ.step(ta[i], tr[i], v[i], rh[i], self.clo, self.par, dt)
-                    rate_skin[i] = (occ.t_skin_c - skin0) / dt
-                    rate_core[i] = (occ.t_core_c[:, CORE_SEGMENT] - core0) / dt
-            skin[i], core[i] = occ.t_skin_c, occ.t_core_c[:, CORE_SEGMENT]
-            self._last = (t[i], skin[i], core[i])
+        # a step to every row after the previous one (the first row ever has none)
+        dt = np.diff(t, prepend=t[:1] if self._last_t is None else self._last_t)
+        stepped = dt > 0
+        before = occ.t_body_c
+        after = occ.run(ta[stepped], tr[stepped], v[stepped], rh[stepped], self.clo, self.par, dt[stepped])
+        states = np.concatenate([before[None], after])  # before the call, after each step
+        at_rows = states[np.cumsum(stepped)]  # each row's: after as many steps as rows up to it stepped
+        skin, core = at_rows[..., N_SKIN], at_rows[..., N_CORE_MEASURED]
+        rate_skin, rate_core = np.zeros(shape), np.zeros((m, n))
+        dt_s = dt[stepped][:, None]
+        rate_skin[stepped] = (after[..., N_SKIN] - states[:-1][..., N_SKIN]) / dt_s[..., None]
+        rate_core[stepped] = (after[..., N_CORE_MEASURED] - states[:-1][..., N_CORE_MEASURED]) / dt_s
+        if m:
+            self._last_t = t[-1]
         mean = mean_skin_c(skin)
         local = berkeley.local_sensation(skin, self.t_skin_neutral_c, mean, self.t_skin_mean_neutral_c,
                                          rate_skin, rate_core)

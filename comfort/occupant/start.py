@@ -97,5 +97,4 @@ class StartSpec:
             return
         steps = int(np.ceil(self.minutes * 60.0 / self.step_s - 1e-9))
         dt = self.minutes * 60.0 / steps
-        for _ in range(steps):
-            occupants.step(self.ta_c, self.ta_c, self.v_m_s, self.rh_pct, clo, par, dt)
+        occupants.run(self.ta_c, self.ta_c, self.v_m_s, self.rh_pct, clo, par, np.full(steps, dt))
