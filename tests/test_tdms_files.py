@@ -173,6 +173,35 @@ def test_the_writer_finds_grid_segments_from_the_data():
     assert offset == 1e4 and increment == pytest.approx(0.1, rel=1e-12)
 
 
+def test_a_fast_source_writes_segments_of_at_most_the_byte_limit(tmp_path):
+    """However fast rows come (here 40 s of 1 kHz velocity in 0.1 s pieces, with no wall time for
+    the timed flush), no data segment holds more than ``max_segment_bytes`` of data plus the last
+    piece added, which the sink holds about three times while it writes it; the rows read back
+    whole. Before the limit, everything after the first 1 s went into one segment (600 s cap)."""
+    from datetime import datetime, timezone
+
+    from host.tdms.reader import segment_ends
+    from host.tdms.sink import TdmsSink
+
+    limit, probes = 64 << 10, ["P1", "P2"]
+    sink = TdmsSink(tmp_path / "fast.tdms", {"start_time": datetime.now(timezone.utc)},
+                    {layout.VELOCITY: probes}, flush_every_s=1e9, max_segment_bytes=limit)
+    t = np.arange(1, 40001) * 1e-3
+    for piece in np.split(np.arange(t.size), 400):
+        sink.add(layout.VELOCITY, t[piece], [np.sin(t[piece]), np.cos(t[piece])])
+    sink.close({"end_reason": "end of stream"})
+    piece_bytes = 100 * 8 * 3  # Time and two probes, float64
+    path = tmp_path / "fast.tdms"
+    with open(path, "rb") as f:
+        sizes = [end - position for position, _, end in segment_ends(f, 0, path.stat().st_size)]
+    assert len(sizes) > 40 * 8 * 3 * 1000 // (limit + piece_bytes), sizes
+    overhead = 4096  # lead-in, metadata and the channels' index
+    assert max(sizes) <= limit + piece_bytes + overhead, sizes
+    read = TdmsFile.read(path)[layout.VELOCITY]
+    np.testing.assert_array_equal(read[layout.TIME][:], t)
+    np.testing.assert_array_equal(read["P2"][:], np.cos(t))
+
+
 def test_evaluate_keeps_the_layout_and_the_test_metadata(tmp_path):
     source = tmp_path / "meta.tdms"
     meta_file = tmp_path / "test.toml"

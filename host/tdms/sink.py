@@ -4,9 +4,11 @@ Rows are buffered per group and written as one segment when at least ``min_data_
 buffered and ``flush_every_s`` of wall time has passed since the last segment, or when the
 buffer holds the data limit of the segment: ``min_data_s`` for the first (a file has data at
 once, however fast the source), ``max_data_s`` after it (so a fast replay writes few, large
-segments). npTDMS repeats every channel's index in every segment (about 13 kB for a recording),
-so one segment per sample would make files several times larger and far slower to read, and
-more small segments would leave a full disk less data. After a crash the file holds everything
+segments), or ``max_segment_bytes`` of data, whichever comes first (a segment is held in memory
+about three times while it is written: the buffered rows, their channels joined, its bytes).
+npTDMS repeats every channel's index in every segment (about 13 kB for a recording, 0.2 % of an
+8 MB segment), so one segment per sample would make files several times larger and far slower
+to read, and more small segments would leave a full disk less data. After a crash the file holds everything
 up to the last segment; when the disk is full, the data of the segment that did not fit go in
 halves of what is left, as long as they fit.
 
@@ -52,6 +54,7 @@ from host.version import SOFTWARE_VERSION
 # the properties the writer owns: a copy of another file's channels (tcm evaluate) leaves them out
 WRITER_PROPERTIES = ("unit_string", "description", "value_labels", "bits", "wf_start_time", "wf_start_offset",
                      "wf_increment", "wf_samples")
+MAX_SEGMENT_BYTES = 8 << 20  # data of one segment at most (module docstring)
 GRID_TOLERANCE = 1e-10  # a row is on its segment's grid within this, relative to its time (or the period)
 FINAL_MARGIN_BYTES = 1024  # room kept free beyond the size of the counters (the final root properties)
 
@@ -122,12 +125,14 @@ class TdmsSink:
 
     def __init__(self, path: Path, root_properties: dict, channels: dict,
                  *, flush_every_s: float = 1.0, min_data_s: float = 1.0, max_data_s: float = 600.0,
-                 progress=None):
+                 max_segment_bytes: int = MAX_SEGMENT_BYTES, progress=None):
         self.path = Path(path)
         self._channels = {g: [(c, {}) if isinstance(c, str) else (c[0], c[1]) for c in chs]
                           for g, chs in channels.items()}
         self._start = _utc64(root_properties["start_time"])
         self._buffers: dict = {g: [] for g in channels}
+        self._buffered_bytes = 0
+        self._max_segment_bytes = max_segment_bytes
         self._started: set = set()
         self._grids = {g: GridSegments() for g in channels if g not in layout.UNGRIDDED_GROUPS}
         self._grid_written: dict = {}
@@ -191,7 +196,9 @@ class TdmsSink:
         """Append rows: ``columns`` holds one array per channel of the group, in order."""
         if len(t_s) == 0 or self.failed is not None:
             return
-        self._buffers[group].append((np.asarray(t_s, dtype=np.float64), columns))
+        t_s = np.asarray(t_s, dtype=np.float64)
+        self._buffers[group].append((t_s, columns))
+        self._buffered_bytes += t_s.nbytes + sum(np.asarray(c).nbytes for c in columns)
         self.maybe_flush()
 
     def _buffered_s(self, group: str) -> float:
@@ -201,7 +208,8 @@ class TdmsSink:
     def maybe_flush(self) -> None:
         data_s = max(self._buffered_s(g) for g in self._buffers)
         waited = time.monotonic() - self._last_flush
-        if data_s >= self._limit_s or (data_s >= self._min_data_s and waited >= self._flush_every_s):
+        if (data_s >= self._limit_s or self._buffered_bytes >= self._max_segment_bytes
+                or (data_s >= self._min_data_s and waited >= self._flush_every_s)):
             self.flush()
 
     def flush(self) -> None:
@@ -215,6 +223,7 @@ class TdmsSink:
                                [np.concatenate([np.asarray(p[1][i]) for p in parts])
                                 for i in range(len(self._channels[group]))])
                 self._buffers[group] = []
+        self._buffered_bytes = 0
         try:
             if rows:
                 self._write_rows(rows)
