@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import io
+import json
 import os
 import re
 import shutil
@@ -65,6 +66,18 @@ def bench_loadtxt(export: Path) -> dict:
             "bytes": sum(p.stat().st_size for p in files)}
 
 
+def _apart(function: str, path: Path, *counts: int):
+    """``function(path, *counts)`` of this module in a process of its own, its result through
+    JSON. This process stays small, so the peak resident set of each ``tcm`` it starts is that
+    ``tcm``'s own: Linux counts the pages a child shares with its parent until it execs (the
+    130 MB the reference read, here) in the child's peak."""
+    code = (f"import json, sys; from pathlib import Path; from bench.replay import {function}; "
+            f"print(json.dumps({function}(Path(sys.argv[1]), *map(int, sys.argv[2:])), default=str))")
+    done = subprocess.run([sys.executable, "-c", code, str(path), *map(str, counts)], cwd=ROOT,
+                          capture_output=True, text=True, check=True)
+    return json.loads(done.stdout)
+
+
 def _tcm() -> str:
     return shutil.which("tcm", path=str(ROOT / ".venv" / "bin")) or shutil.which("tcm") or "tcm"
 
@@ -106,9 +119,9 @@ def main(argv=None) -> int:
         export = args.export
         if export is None:
             t0 = time.perf_counter()
-            export = make_large(tmp / "export", args.rows)
+            export = Path(_apart("make_large", tmp / "export", args.rows))
             print("made %s in %.1f s" % (export, time.perf_counter() - t0))
-        ref = bench_loadtxt(export)
+        ref = _apart("bench_loadtxt", export)
         print("numpy.loadtxt: %d lines, %.1f MB in %.2f s (CPU %.2f s): %.0f lines/s (%.0f per CPU second)"
               % (ref["rows"], ref["bytes"] / 1e6, ref["seconds"], ref["cpu_s"], ref["rows"] / ref["seconds"],
                  ref["rows"] / ref["cpu_s"]))
