@@ -8,9 +8,9 @@ segments), or ``max_segment_bytes`` of data, whichever comes first (a segment is
 about three times while it is written: the buffered rows, their channels joined, its bytes).
 npTDMS repeats every channel's index in every segment (about 13 kB for a recording, 0.2 % of an
 8 MB segment), so one segment per sample would make files several times larger and far slower
-to read, and more small segments would leave a full disk less data. After a crash the file holds everything
-up to the last segment; when the disk is full, the data of the segment that did not fit go in
-halves of what is left, as long as they fit.
+to read, and more small segments would leave a full disk less data. After a crash the file
+holds everything up to the last segment; when the disk is full, the data of the segment that did
+not fit go in halves of what is left, as long as they fit.
 
 ``progress`` (a callable returning root properties, e.g. the recording's counters and an
 ``end_reason`` of ``running``) is asked with each segment; what changed since the last segment
