@@ -78,14 +78,16 @@ def test_missing_inputs_hold_the_last_value():
     assert out[0, 0] == 22.0 and out[1, 0] == 10.0 and out[2, 0] == 10.0 and out[2, 1] == 22.0
 
 
-def test_streaming_in_pieces_equals_one_call_and_rates_start_at_zero():
-    """Rows fed in three calls give the same occupant as all at once (1e-12); the first row is
-    the start state with rates 0, so its sensation is static only."""
+def test_streaming_in_pieces_equals_one_call_and_rates_start_at_zero(monkeypatch):
+    """Rows fed in three calls give the same occupant as all at once (1e-12), also when a call's
+    steps go to JOS-3 in several runs (here of 16 steps); the first row is the start state with
+    rates 0, so its sensation is static only."""
     t = np.arange(0.0, 301.0)
     ta = 5.0 + 0.05 * t
     whole = OccupantModel(par=1.2, clo=1.0).advance(t, ta[:, None, None], ta[:, None, None], 0.2, 50.0,
                                                     np.ones(t.size, bool))
     model = OccupantModel(par=1.2, clo=1.0)
+    monkeypatch.setattr(Occupants, "EXCHANGE_ROWS", 16)
     parts = [model.advance(t[a:b], ta[a:b, None, None], ta[a:b, None, None], 0.2, 50.0, np.ones(b - a, bool))
              for a, b in ((0, 1), (1, 100), (100, 301))]
     for key in whole:

@@ -34,7 +34,8 @@ from .start import StartSpec
 NEUTRAL_STEPS = (12, 3600.0)
 NEUTRAL_RH_PCT, NEUTRAL_V_M_S = 50.0, 0.1
 CORE_SEGMENT = INDEX["pelvis"]
-N_SKIN, N_CORE_MEASURED = jos3_network.SKIN, jos3_network.CORE[CORE_SEGMENT]  # nodes
+#: The JOS-3 nodes the sensation model reads: the skin of every segment, then the core of CORE_SEGMENT.
+MEASURED = np.append(jos3_network.SKIN, jos3_network.CORE[CORE_SEGMENT])
 
 @dataclasses.dataclass(frozen=True)
 class OccupantSettings:
@@ -155,16 +156,18 @@ class OccupantModel:
         occ = self.occupants
         # a step to every row after the previous one (the first row ever has none)
         dt = np.diff(t, prepend=t[:1] if self._last_t is None else self._last_t)
-        stepped = dt > 0
-        before = occ.t_body_c
-        after = occ.run(ta[stepped], tr[stepped], v[stepped], rh[stepped], self.clo, self.par, dt[stepped])
-        states = np.concatenate([before[None], after])  # before the call, after each step
-        at_rows = states[np.cumsum(stepped)]  # each row's: after as many steps as rows up to it stepped
-        skin, core = at_rows[..., N_SKIN], at_rows[..., N_CORE_MEASURED]
-        rate_skin, rate_core = np.zeros(shape), np.zeros((m, n))
-        dt_s = dt[stepped][:, None]
-        rate_skin[stepped] = (after[..., N_SKIN] - states[:-1][..., N_SKIN]) / dt_s[..., None]
-        rate_core[stepped] = (after[..., N_CORE_MEASURED] - states[:-1][..., N_CORE_MEASURED]) / dt_s
+        stepped = np.flatnonzero(dt > 0)
+        rows = max(1, occ.EXCHANGE_ROWS // n)  # steps per run: every node's path is held for these only
+        states = np.concatenate([occ.t_body_c[None, :, MEASURED]] + [  # before the call, after each step
+            occ.run(ta[k], tr[k], v[k], rh[k], self.clo, self.par, dt[k])[..., MEASURED]
+            for k in (stepped[first:first + rows] for first in range(0, stepped.size, rows))])
+        counted = np.zeros(m, dtype=np.intp)
+        counted[stepped] = 1
+        at_rows = states[np.cumsum(counted)]  # each row's: after as many steps as rows up to it stepped
+        skin, core = at_rows[..., :N_SEGMENTS], at_rows[..., N_SEGMENTS]
+        rate = np.zeros(at_rows.shape)
+        rate[stepped] = np.diff(states, axis=0) / dt[stepped][:, None, None]
+        rate_skin, rate_core = rate[..., :N_SEGMENTS], rate[..., N_SEGMENTS]
         if m:
             self._last_t = t[-1]
         mean = mean_skin_c(skin)
