@@ -46,6 +46,10 @@ FILE_ANEMOMETERS = "anemometers.csv"
 FILE_THERMOCOUPLES = "thermocouples.csv"
 FILE_HUMIDITY = "humidity.csv"
 FILE_ELLIPSOID = "ellipsoid.csv"
+#: Parsed blocks a table keeps ready ahead of its reader (about 1 MB of text each): the parse and
+#: the replay's work come in uneven steps, and with one block ahead the replay waited for the
+#: parse about 0.2 s of 5 s (py-spy); 4 cost about 8 MB.
+READ_AHEAD_BLOCKS = 4
 
 Q_VELOCITY = manikin.Q_VELOCITY
 Q_AIR_TEMPERATURE = manikin.Q_AIR_TEMPERATURE
@@ -274,9 +278,10 @@ class TableReader:
 
     def blocks(self, ordered: bool = True) -> Iterator[Rows]:
         """The rows; ``ordered`` False leaves the increasing-time check to the caller (files that
-        must share another file's time column are compared with it first). The next block is
-        read and parsed in a thread while the caller works on this one (:mod:`tools.cfd.read_ahead`)."""
-        return read_ahead(self._blocks(ordered))
+        must share another file's time column are compared with it first). The next blocks are
+        read and parsed in a thread while the caller works on this one (:mod:`tools.cfd.read_ahead`),
+        up to READ_AHEAD_BLOCKS of them."""
+        return read_ahead(self._blocks(ordered), READ_AHEAD_BLOCKS)
 
     def _blocks(self, ordered: bool) -> Iterator[Rows]:
         last_t = -math.inf
