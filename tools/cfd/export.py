@@ -47,8 +47,8 @@ FILE_THERMOCOUPLES = "thermocouples.csv"
 FILE_HUMIDITY = "humidity.csv"
 FILE_ELLIPSOID = "ellipsoid.csv"
 #: Parsed blocks a table keeps ready ahead of its reader (about 1 MB of text each): the parse and
-#: the replay's work come in uneven steps, and with one block ahead the replay waited for the
-#: parse about 0.2 s of 5 s (py-spy); 4 cost about 8 MB.
+#: the replay's work come in uneven steps: with one block ahead, a replay's main thread waited
+#: for the parse 0.30 s of its 6.2 s under py-spy, with 4 it waits 0.17 s; they cost about 8 MB.
 READ_AHEAD_BLOCKS = 4
 
 Q_VELOCITY = manikin.Q_VELOCITY

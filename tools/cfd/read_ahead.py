@@ -1,4 +1,4 @@
-"""Reading a table one block ahead, in a thread: the next block is read from the file and parsed
+"""Reading a table blocks ahead, in a thread: the next blocks are read from the file and parsed
 while the caller works on this one.
 
 What a CFD reader spends its time on, reading the file and pyarrow's CSV parse, runs without
