@@ -427,15 +427,14 @@ class Occupants:
         out = np.empty((m, self.n, N.N_NODES))
         t = self.t_body_c
         rows = max(1, self.EXCHANGE_ROWS // self.n)
+        shared = posture != "lying"  # the exchange does not depend on the body: a block's steps at once
         for first in range(0, m, rows):
             block = slice(first, min(m, first + rows))
-            if posture != "lying":  # the exchange does not depend on the body: every step of the block at once
+            if shared:
                 exchange = _exchange(c, fixed, posture, ta[block], tr[block], v[block], rh[block])
             for i in range(block.start, block.stop):
-                if posture == "lying":
-                    x = _exchange(c, fixed, posture, ta[i], tr[i], v[i], rh[i], t[:, N.SKIN])
-                else:
-                    x = [a[i - first] for a in exchange]
+                x = ([a[i - first] for a in exchange] if shared
+                     else _exchange(c, fixed, posture, ta[i], tr[i], v[i], rh[i], t[:, N.SKIN]))
                 t = out[i] = self._advance(fixed, x, t, dt[i], passive)
         self.t_body_c = t
         return out

@@ -156,14 +156,13 @@ class OccupantModel:
         occ = self.occupants
         # a step to every row after the previous one (the first row ever has none)
         dt = np.diff(t, prepend=t[:1] if self._last_t is None else self._last_t)
-        stepped = np.flatnonzero(dt > 0)
+        steps = dt > 0
+        stepped = np.flatnonzero(steps)
         rows = max(1, occ.EXCHANGE_ROWS // n)  # steps per run: every node's path is held for these only
         states = np.concatenate([occ.t_body_c[None, :, MEASURED]] + [  # before the call, after each step
             occ.run(ta[k], tr[k], v[k], rh[k], self.clo, self.par, dt[k])[..., MEASURED]
             for k in (stepped[first:first + rows] for first in range(0, stepped.size, rows))])
-        counted = np.zeros(m, dtype=np.intp)
-        counted[stepped] = 1
-        at_rows = states[np.cumsum(counted)]  # each row's: after as many steps as rows up to it stepped
+        at_rows = states[np.cumsum(steps)]  # each row's: after as many steps as rows up to it stepped
         skin, core = at_rows[..., :N_SEGMENTS], at_rows[..., N_SEGMENTS]
         rate = np.zeros(at_rows.shape)
         rate[stepped] = np.diff(states, axis=0) / dt[stepped][:, None, None]
